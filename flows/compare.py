@@ -12,7 +12,6 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
-import tempfile
 from datetime import datetime
 from pathlib import Path
 
@@ -56,11 +55,13 @@ def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> 
     results_md = results_markdown(rows, compare.benchmark)
     ablation_md = ablation_markdown(rows)
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
-    with tempfile.TemporaryDirectory() as tmp:
-        curves = comparison_curves(runs, compare.methods, Path(tmp) / "curves.png", title)
-        run_id = tracking.log_comparison(compare, rows, results_md, ablation_md, curves)
     out = Path(directory)
-    (out / "results.md").write_text(f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}")
+    curves = comparison_curves(runs, compare.methods, out / "curves.png", title)
+    run_id = tracking.log_comparison(compare, rows, results_md, ablation_md, curves)
+    (out / "results.md").write_text(
+        f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}\n"
+        "![failure rate per epoch and per environment step](curves.png)\n"
+    )
     create_table_artifact(
         key=f"{compare.benchmark}-comparison",
         table=[row.model_dump(exclude={"run_ids"}) for row in rows],

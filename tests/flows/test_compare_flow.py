@@ -56,6 +56,8 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     }
     table = (directory / "results.md").read_text()
     assert all(f"| {m} |" in table for m in methods)
+    assert "](curves.png)" in table
+    assert (directory / "curves.png").read_bytes().startswith(b"\x89PNG")
 
     again = compare_methods(spec, str(directory))  # resume: nothing is retrained
     assert [r.mlflow_run_id for r in again.runs] == [r.mlflow_run_id for r in summary.runs]
