@@ -87,8 +87,9 @@ def comparison_curves(
     runs: Sequence[RunSummary], methods: Sequence[str], path: Path, title: str
 ) -> Path:
     """Test failure rate per method (mean over seeds, ± s.e. band) against epochs and steps."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    for method in methods:
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.2))
+    for i, method in enumerate(methods):
+        color, marker = method_style(i)
         group = [r for r in runs if r.method == method]
         if not group:
             continue
@@ -99,10 +100,28 @@ def comparison_curves(
         mean = fail.mean(0)
         se = fail.std(0, ddof=1) / np.sqrt(len(group)) if len(group) > 1 else np.zeros(n)
         for ax, x in ((axes[0], epochs), (axes[1], steps)):
-            (line,) = ax.plot(x, mean, marker="o", label=method)
-            ax.fill_between(x, mean - se, mean + se, color=line.get_color(), alpha=0.2)
+            ax.plot(x, mean, color=color, marker=marker, markersize=4, label=method)
+            ax.fill_between(x, mean - se, mean + se, color=color, alpha=0.2)
     axes[0].set(xlabel="epoch", ylabel="test failure rate (%)", ylim=(0, 100))
-    axes[1].set(xlabel="environment steps (training + search)", ylabel="test failure rate (%)")
+    axes[1].set(
+        xlabel="environment steps (training + search, log scale)",
+        ylabel="test failure rate (%)",
+        xscale="log",
+    )
     axes[1].set_ylim(0, 100)
-    axes[1].legend(fontsize=8)
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return save_figure(fig, axes, path, title)
+
+
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+
+
+def method_style(index: int) -> tuple[tuple[float, ...], str]:
+    """A colour and marker per method index, distinct for up to 20 methods.
+
+    The dark half of matplotlib's ``tab20`` first, then the light half, with a marker cycle
+    of a different period so that no two of the first 20 methods share both.
+    """
+    palette = plt.get_cmap("tab20").colors
+    order = [*range(0, 20, 2), *range(1, 20, 2)]
+    return tuple(palette[order[index % 20]]), _MARKERS[index % len(_MARKERS)]
