@@ -14,7 +14,7 @@ import numpy as np
 
 from gc_lib.benchmarks.scenario_env import SEED_SPACE
 
-Purpose = Literal["agent", "ga", "train", "evaluation", "adversary", "game"]
+Purpose = Literal["agent", "ga", "train", "evaluation", "adversary", "game", "order"]
 _PURPOSE_CODE: dict[str, int] = {
     "agent": 1,
     "ga": 2,
@@ -22,6 +22,7 @@ _PURPOSE_CODE: dict[str, int] = {
     "evaluation": 4,
     "adversary": 5,
     "game": 6,
+    "order": 7,
 }
 
 TEST_SEED_BASE = SEED_SPACE

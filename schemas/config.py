@@ -30,6 +30,7 @@ MethodId = Literal[
 """Training method (see `gc_lib.methods` and docs/methods.md)."""
 
 ParentSelection = Literal["shorter", "literal", "uniform"]
+TrainingOrder = Literal["generation", "shuffled"]
 
 
 def _check_ent_coef(value: object) -> str | float:
@@ -96,6 +97,14 @@ class GAConfig(_Strict):
         "shorter",
         description="'shorter' (the paper's text: shorter failures more likely), 'literal' (the "
         "printed equation 1/(max L - L + 1), which favours longer ones) or 'uniform'.",
+    )
+    training_order: TrainingOrder = Field(
+        "generation",
+        description="Order in which training episodes play a curriculum (gc, its ablations, "
+        "spdl, fpo): "
+        "'generation' (the order the search found them, the paper's) or 'shuffled' (a seeded "
+        "permutation per epoch, so that an epoch with fewer episodes than curriculum "
+        "scenarios also plays the later, evolved ones).",
     )
 
 

@@ -11,9 +11,12 @@ import pytest
 from gc_lib.agents import load_agent
 from gc_lib.benchmarks import make_env
 from gc_lib.genetic_distance import genetic_distance
+from gc_lib.methods import training_schedule
 from gc_lib.scenarios import ScenarioSampler
 from gc_lib.schedules import CurriculumSchedule, RandomSchedule, ScheduledScenarios
 from gc_lib.training import initial_checkpoint, train_epoch
+from schemas import Genome
+from schemas.config import RunConfig
 from schemas.presets import build_config
 
 
@@ -29,6 +32,28 @@ def test_scheduled_env_serves_curriculum_in_order_and_cycles() -> None:
     assert served == [curriculum[i % 3] for i in range(7)]
     distances = [genetic_distance(a, b) for a, b in itertools.pairwise(served)]
     assert env.mean_genetic_distance == pytest.approx(np.mean(distances))
+
+
+def test_training_order_generation_keeps_order_and_shuffled_permutes_per_epoch() -> None:
+    sampler = ScenarioSampler("lunar-lander")
+    rng = np.random.default_rng(0)
+    curriculum = [sampler.random(rng) for _ in range(20)]
+    config = build_config("lunar-lander", "smoke", method="gc", seed=3)
+
+    def played(cfg: RunConfig, epoch: int) -> list[Genome]:
+        schedule = training_schedule(cfg, epoch, curriculum)
+        return [schedule.next() for _ in range(20)]
+
+    assert played(config, 1) == curriculum
+    shuffled = config.model_copy(
+        update={"ga": config.ga.model_copy(update={"training_order": "shuffled"})}
+    )
+    first = played(shuffled, 1)
+    assert first != curriculum and sorted(g.seed for g in first) == sorted(
+        g.seed for g in curriculum
+    )
+    assert played(shuffled, 1) == first  # seeded by (run seed, epoch): a resume replays it
+    assert played(shuffled, 2) != first
 
 
 def test_random_schedule_draws_fresh_scenarios() -> None:
