@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -413,6 +414,13 @@ def report(
     out_dir: Annotated[
         Path, typer.Option("--out", help="Directory for results.md and curves.png.")
     ],
+    labels: Annotated[
+        str | None,
+        typer.Option(
+            help="Comma-separated row name per run dir (runs sharing one are pooled as seeds); "
+            "default: each run's method."
+        ),
+    ] = None,
 ) -> None:
     """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
     from gc_lib.comparison import (
@@ -424,11 +432,25 @@ def report(
     from gc_lib.reporting import epochs_markdown
     from gc_lib.run_store import RunStore
 
+    names = [x.strip() for x in labels.split(",")] if labels is not None else None
+    if names is not None and (len(names) != len(run_dirs) or not all(names)):
+        raise _fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
     stores = [RunStore(d) for d in run_dirs]
     for store in stores:
         if not store.exists():
             raise _fail(f"run_dirs: no manifest.json in {store.root}")
-    runs = [s.summary() for s in stores if s.read_manifest().epochs]
+    runs = [
+        s.summary() if names is None else s.summary().model_copy(update={"method": name})
+        for s, name in zip(stores, names or [None] * len(stores), strict=True)
+        if s.read_manifest().epochs
+    ]
+    rows_of = Counter((r.method, r.seed) for r in runs)
+    twice = [key for key, n in rows_of.items() if n > 1]
+    if twice:
+        method, seed = twice[0]
+        raise _fail(
+            f"run_dirs: two runs of {method} with seed {seed}; name them apart with --labels"
+        )
     if not runs:
         raise _fail("run_dirs: none of these runs has a committed epoch yet")
     benchmarks = {r.benchmark for r in runs}

@@ -150,3 +150,15 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     missing = _cli("report", "nowhere", "--out", "report2", cwd=root)
     assert missing.returncode == 2 and "no manifest.json in nowhere" in missing.stderr
     assert not (root / "report2").exists()
+
+    twice = _cli("report", "run", "run", "--out", "report3", cwd=root)
+    assert twice.returncode == 2
+    assert "two runs of gc with seed 0; name them apart with --labels" in twice.stderr
+    short = _cli("report", "run", "run", "--labels", "a", "--out", "report3", cwd=root)
+    assert short.returncode == 2 and "labels: 1 label(s) for 2 run directories" in short.stderr
+    assert not (root / "report3").exists()
+    named = _cli("report", "run", "run", "--labels", "gc,gc-again", "--out", "report3", cwd=root)
+    assert named.returncode == 0, named.stderr
+    text = (root / "report3" / "results.md").read_text()
+    row = f"{final.mean_reward:.2f} ± {final.reward_stderr:.2f} |"
+    assert f"| gc | {row}" in text and f"| gc-again | {row}" in text
