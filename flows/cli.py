@@ -107,8 +107,7 @@ def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
     from gc_lib.run_store import RunDirBusy, RunStore
 
     try:
-        with RunStore(run_dir).lock():
-            pass  # fail fast, before Prefect starts, if another process trains here
+        RunStore(run_dir).check_free()  # fail fast, before Prefect starts
     except RunDirBusy as error:
         raise _fail(f"run_dir: {error}") from None
     try:
@@ -439,11 +438,10 @@ def report(
     for store in stores:
         if not store.exists():
             raise _fail(f"run_dirs: no manifest.json in {store.root}")
-    runs = [
-        s.summary() if names is None else s.summary().model_copy(update={"method": name})
-        for s, name in zip(stores, names or [None] * len(stores), strict=True)
-        if s.read_manifest().epochs
-    ]
+    runs = [s.summary() for s in stores]
+    if names is not None:
+        runs = [r.model_copy(update={"method": n}) for r, n in zip(runs, names, strict=True)]
+    runs = [r for r in runs if r.epochs]
     rows_of = Counter((r.method, r.seed) for r in runs)
     twice = [key for key, n in rows_of.items() if n > 1]
     if twice:

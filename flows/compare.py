@@ -58,9 +58,9 @@ def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> 
     out = Path(directory)
     curves = comparison_curves(runs, compare.methods, out / "curves.png", title)
     run_id = tracking.log_comparison(compare, rows, results_md, ablation_md, curves)
+    tables_md = f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}"
     (out / "results.md").write_text(
-        f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}\n"
-        "![failure rate per epoch and per environment step](curves.png)\n"
+        f"{tables_md}\n![failure rate per epoch and per environment step](curves.png)\n"
     )
     create_table_artifact(
         key=f"{compare.benchmark}-comparison",
@@ -69,7 +69,7 @@ def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> 
     )
     create_markdown_artifact(
         key=f"{compare.benchmark}-comparison-tables",
-        markdown=f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}",
+        markdown=tables_md,
     )
     get_run_logger().info("comparison logged to MLflow run %s", run_id)
     return ComparisonSummary(
@@ -97,13 +97,11 @@ def compare_methods(compare: CompareConfig, directory: str | None = None) -> Com
         run_dir = Path(directory) / f"{config.method}-seed{config.seed}"
         store = RunStore(run_dir)
         try:
-            with store.lock():
-                pass
+            store.check_free()
         except RunDirBusy:
             # Another `gcurriculum compare` on this directory is training this run: let it
             # finish, then pick up its result (several processes can share the work).
             logger.info("%s is being trained by another process; waiting for it", run_dir)
-            with store.lock(wait=True):
-                pass
+            store.check_free(wait=True)
         runs.append(genetic_curriculum(config, str(run_dir), False))
     return tabulate(compare, runs, directory)

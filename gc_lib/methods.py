@@ -155,9 +155,11 @@ def train_for_method(
 
 def training_schedule(config: RunConfig, epoch: int, curriculum: list[Genome]) -> ScenarioSchedule:
     """Which scenario each training episode of ``epoch`` plays."""
-    if curriculum and config.ga.training_order == "shuffled":
+    if not curriculum:
+        return RandomSchedule(
+            ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch)
+        )
+    if config.ga.training_order == "shuffled":
         order = stream(config.seed, "order", epoch).permutation(len(curriculum))
-        return CurriculumSchedule([curriculum[i] for i in order])
-    if curriculum:
-        return CurriculumSchedule(curriculum)
-    return RandomSchedule(ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch))
+        curriculum = [curriculum[i] for i in order]
+    return CurriculumSchedule(curriculum)

@@ -86,6 +86,11 @@ class RunStore:
             finally:
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
+    def check_free(self, wait: bool = False) -> None:
+        """Raise `RunDirBusy` if another process holds the lock (``wait``: until it lets go)."""
+        with self.lock(wait):
+            pass
+
     def exists(self) -> bool:
         return self.manifest_path.exists()
 
