@@ -20,6 +20,7 @@ from rich.table import Table
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
 from schemas import BENCHMARK_IDS, Genome
+from schemas.benchmark import EPISODE_BUDGETS
 from schemas.config import RunConfig
 from schemas.presets import PRESET_NAMES, ConfigError, build_config, format_validation_error
 from schemas.results import RunSummary
@@ -157,14 +158,34 @@ def train(
     _run_training(config, str(run_dir) if run_dir else default_run_dir(config), register)
 
 
+def _read_spec(path: Path) -> dict[str, Any]:
+    """A comparison spec (TOML: the fields of `CompareConfig`)."""
+    import tomllib
+
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise UsageError(f"spec: {path} does not exist") from None
+    except tomllib.TOMLDecodeError as error:
+        raise UsageError(f"spec: {path} is not valid TOML ({error})") from None
+
+
 @app.command()
 def compare(
-    benchmark: Annotated[str, typer.Option()] = "lunar-lander",
-    methods: Annotated[str, typer.Option(help="Comma-separated, e.g. gc,base,random-failure.")] = (
-        "gc,base"
-    ),
-    seeds: Annotated[int, typer.Option(help="Seeds 0..N-1 per method.")] = 1,
-    preset: Annotated[str, typer.Option()] = "demo",
+    benchmark: Annotated[str | None, typer.Option(help="Default: lunar-lander.")] = None,
+    methods: Annotated[
+        str | None, typer.Option(help="Comma-separated, e.g. gc,base,random-failure.")
+    ] = None,
+    seeds: Annotated[int | None, typer.Option(help="Seeds 0..N-1 per method.")] = None,
+    preset: Annotated[str | None, typer.Option(help="Default: demo.")] = None,
+    spec_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--spec",
+            help="TOML file with the comparison (benchmark, preset, seeds, methods, variants "
+            "with their own overrides and seeds, overrides); the options above override it.",
+        ),
+    ] = None,
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="KEY=VALUE override for every run.")
     ] = None,
@@ -172,17 +193,23 @@ def compare(
         Path | None, typer.Option("--dir", help="Comparison directory; an existing one resumes.")
     ] = None,
 ) -> None:
-    """Train methods × seeds with one preset; print and log the paper-style tables."""
+    """Train methods (or variants) × seeds with one preset; print and log the paper's tables.
+
+    Several processes can share one --dir (one per core): each trains the runs no other holds.
+    """
     from schemas.config import CompareConfig
 
     try:
-        spec = CompareConfig(
-            benchmark=benchmark,
-            methods=[m.strip() for m in methods.split(",") if m.strip()],
-            seeds=seeds,
-            preset=preset,
-            overrides=_parse_overrides(set_ or []),
-        )
+        fields: dict[str, Any] = _read_spec(spec_file) if spec_file is not None else {}
+        fields.setdefault("benchmark", "lunar-lander")
+        if spec_file is None:
+            fields["methods"] = ["gc", "base"]
+        given = {"benchmark": benchmark, "seeds": seeds, "preset": preset}
+        fields.update({k: v for k, v in given.items() if v is not None})
+        if methods is not None:
+            fields["methods"] = [m.strip() for m in methods.split(",") if m.strip()]
+        fields["overrides"] = {**fields.get("overrides", {}), **_parse_overrides(set_ or [])}
+        spec = CompareConfig.model_validate(fields)
         from flows.compare import run_configs
 
         configs = run_configs(spec)
@@ -192,7 +219,10 @@ def compare(
         raise _fail(str(error)) from None
     from flows.compare import compare_methods
 
-    err.print(f"comparing {len(configs)} runs: {methods} × {seeds} seed(s), {preset} preset")
+    err.print(
+        f"comparing {len(configs)} runs: {', '.join(spec.labels())}, {spec.preset} preset",
+        highlight=False,
+    )
     summary = compare_methods(spec, str(directory) if directory else None)
     from gc_lib.comparison import ablation_markdown, results_markdown
 
@@ -264,7 +294,7 @@ def _load_policy(
         store = RunStore(checkpoint)
         manifest = store.read_manifest()
         benchmark = benchmark or manifest.config.benchmark
-        max_steps = manifest.config.env.max_episode_steps
+        max_steps = manifest.config.max_episode_steps
         checkpoint = store.policy_path(manifest.last_epoch)
     elif checkpoint.is_dir():
         checkpoint = checkpoint / "policy.zip"
@@ -310,7 +340,7 @@ def evaluate(
 
     torch.set_num_threads(1)
     bench = resolved or "lunar-lander"
-    steps = max_episode_steps or run_steps or 1000
+    steps = max_episode_steps or run_steps or EPISODE_BUDGETS[bench]
     scenarios = held_out_scenarios(bench, episodes)
     pool = RolloutPool(bench, min(envs, episodes), max_episode_steps=steps)
     with err.status(f"evaluating on {episodes} held-out {bench} scenarios..."):
@@ -362,7 +392,7 @@ def replay(
         raise _fail(str(error)) from None
     from gc_lib.replay import replay_genome
 
-    steps = max_episode_steps or run_steps or 1000
+    steps = max_episode_steps or run_steps or EPISODE_BUDGETS[genome.benchmark]
     result = replay_genome(genome, policy, max_episode_steps=steps, render_to=render)
     table = Table(title=f"{genome.benchmark} · seed {genome.seed} · {len(genome.genes)} genes")
     table.add_column("field")
@@ -440,21 +470,21 @@ def report(
             raise _fail(f"run_dirs: no manifest.json in {store.root}")
     runs = [s.summary() for s in stores]
     if names is not None:
-        runs = [r.model_copy(update={"method": n}) for r, n in zip(runs, names, strict=True)]
+        runs = [r.model_copy(update={"label": n}) for r, n in zip(runs, names, strict=True)]
     runs = [r for r in runs if r.epochs]
-    rows_of = Counter((r.method, r.seed) for r in runs)
+    rows_of = Counter((r.label, r.seed) for r in runs)
     twice = [key for key, n in rows_of.items() if n > 1]
     if twice:
-        method, seed = twice[0]
+        label, seed = twice[0]
         raise _fail(
-            f"run_dirs: two runs of {method} with seed {seed}; name them apart with --labels"
+            f"run_dirs: two runs of {label} with seed {seed}; name them apart with --labels"
         )
     if not runs:
         raise _fail("run_dirs: none of these runs has a committed epoch yet")
     benchmarks = {r.benchmark for r in runs}
     if len(benchmarks) > 1:
         raise _fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
-    methods = list(dict.fromkeys(r.method for r in runs))
+    methods = list(dict.fromkeys(r.label for r in runs))
     rows = method_results(runs, methods)
     benchmark = runs[0].benchmark
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -463,7 +493,7 @@ def report(
     parts = [f"# {benchmark}\n", results_markdown(rows, benchmark), "## Ablation\n"]
     parts.append(ablation_markdown(rows))
     for run in runs:
-        parts.append(f"## {run.method}, seed {run.seed} (`{run.run_dir}`)\n")
+        parts.append(f"## {run.label}, seed {run.seed} (`{run.run_dir}`)\n")
         parts.append(epochs_markdown(run.epochs))
     (out_dir / "results.md").write_text("\n".join(parts))
     out.print(results_markdown(rows, benchmark), highlight=False)

@@ -28,20 +28,39 @@ from gc_lib.comparison import (
 )
 from gc_lib.run_store import RunDirBusy, RunStore
 from schemas.config import CompareConfig, RunConfig
-from schemas.presets import build_config
+from schemas.presets import ConfigError, build_config
 from schemas.results import ComparisonSummary, RunSummary
 from tasks import tracking
 
 
 def run_configs(compare: CompareConfig) -> list[RunConfig]:
-    """Every run of the comparison, validated (raises `ConfigError` naming the bad field)."""
-    return [
-        build_config(
-            compare.benchmark, compare.preset, method=m, seed=s, overrides=compare.overrides
-        )
-        for m in compare.methods
-        for s in range(compare.seeds)
-    ]
+    """Every run of the comparison, seed by seed, validated (`ConfigError` names the field)."""
+    rows = compare.rows()
+    configs = []
+    for seed in range(max(compare.seeds_of(row) for row in rows)):
+        for row in rows:
+            if seed >= compare.seeds_of(row):
+                continue
+            overrides = {**compare.overrides, **row.overrides}
+            if row.label != row.method:
+                overrides["label"] = row.label
+            try:
+                config = build_config(
+                    compare.benchmark,
+                    compare.preset,
+                    method=row.method,
+                    seed=seed,
+                    overrides=overrides,
+                )
+            except ConfigError as error:
+                raise ConfigError(f"{row.label}: {error}") from None
+            configs.append(config)
+    return configs
+
+
+def run_dir_of(directory: str | Path, config: RunConfig) -> Path:
+    """Where a comparison keeps one of its runs."""
+    return Path(directory) / f"{config.name}-seed{config.seed}"
 
 
 def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> str:
@@ -51,12 +70,12 @@ def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> st
 
 @task(name="tabulate-comparison", cache_policy=NO_CACHE)
 def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> ComparisonSummary:
-    rows = method_results(runs, compare.methods)
+    rows = method_results(runs, compare.labels())
     results_md = results_markdown(rows, compare.benchmark)
     ablation_md = ablation_markdown(rows)
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
     out = Path(directory)
-    curves = comparison_curves(runs, compare.methods, out / "curves.png", title)
+    curves = comparison_curves(runs, compare.labels(), out / "curves.png", title)
     run_id = tracking.log_comparison(compare, rows, results_md, ablation_md, curves)
     tables_md = f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}"
     (out / "results.md").write_text(
@@ -83,25 +102,34 @@ def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> 
 
 @flow(name="compare-methods", log_prints=False)
 def compare_methods(compare: CompareConfig, directory: str | None = None) -> ComparisonSummary:
-    """Train ``compare.methods`` × ``compare.seeds`` and tabulate them.
+    """Train every row × seed of ``compare`` and tabulate them.
 
     Args:
-        compare: Benchmark, methods, number of seeds, preset and overrides.
-        directory: Where the runs live (``<method>-seed<k>`` each); an existing one resumes.
+        compare: Benchmark, methods and variants, number of seeds, preset and overrides.
+        directory: Where the runs live (``<label>-seed<k>`` each); an existing one resumes.
+
+    Several processes may share ``directory``: each trains the runs no other process holds,
+    in the comparison's order, then waits for the ones still held elsewhere.
     """
     directory = directory or default_compare_dir(compare)
     Path(directory).mkdir(parents=True, exist_ok=True)
     logger = get_run_logger()
-    runs = []
-    for config in run_configs(compare):
-        run_dir = Path(directory) / f"{config.method}-seed{config.seed}"
-        store = RunStore(run_dir)
-        try:
-            store.check_free()
-        except RunDirBusy:
-            # Another `gcurriculum compare` on this directory is training this run: let it
-            # finish, then pick up its result (several processes can share the work).
-            logger.info("%s is being trained by another process; waiting for it", run_dir)
-            store.check_free(wait=True)
-        runs.append(genetic_curriculum(config, str(run_dir), False))
-    return tabulate(compare, runs, directory)
+    configs = run_configs(compare)
+    done: dict[int, RunSummary] = {}
+    while len(done) < len(configs):
+        busy = []
+        for index, config in enumerate(configs):
+            if index in done:
+                continue
+            run_dir = run_dir_of(directory, config)
+            try:
+                RunStore(run_dir).check_free()
+                done[index] = genetic_curriculum(config, str(run_dir), False)
+            except RunDirBusy:
+                busy.append(run_dir)
+        if busy:
+            # Another `gcurriculum compare` on this directory is training these runs: wait for
+            # the first to be let go, then look again (it is reused once finished).
+            logger.info("%d run(s) are being trained by another process; waiting", len(busy))
+            RunStore(busy[0]).check_free(wait=True)
+    return tabulate(compare, [done[i] for i in range(len(configs))], directory)

@@ -18,6 +18,7 @@ from schemas.config import RunConfig
 from schemas.results import RunSummary
 from tasks.stages import (
     evaluate_task,
+    final_test_task,
     finalize_run,
     generate_curriculum_task,
     mark_failed,
@@ -50,6 +51,7 @@ def genetic_curriculum(
                 ga = generate_curriculum_task(handle, epoch)
                 train = train_task(handle, epoch)
                 evaluate_task(handle, epoch, ga, train)
+            final_test_task(handle)
             return finalize_run(handle, register_model)
         except KeyboardInterrupt:
             mark_failed(handle, status="KILLED")

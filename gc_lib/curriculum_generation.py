@@ -8,9 +8,10 @@ iteration's failures (`gc_lib.genetic_operators.next_population`).
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,12 +41,14 @@ class IterationReport:
 
 @dataclass
 class CurriculumResult:
-    """The curriculum (failures in generation order) and how the GA got there."""
+    """The curriculum (failures in generation order) and how the search got there."""
 
     genomes: list[Genome]
     stats: GAStats
     state: dict[str, Any] | None = None
     """Method state to carry into the next epoch (SPDL's distribution, FPO's GP data)."""
+    realised: list[Genome] = field(default_factory=list)
+    """The scenario each genome realised (parallel to ``genomes``; empty: not yet realised)."""
 
 
 @dataclass
@@ -61,6 +64,10 @@ class CurriculumRequest:
     on_iteration: Callable[[IterationReport], None] | None = None
     previous: Path | None = None
     """Checkpoint directory of the previous epoch (POET scores all its pairs' agents)."""
+    previous_curriculum: list[Genome] = field(default_factory=list)
+    """The previous epoch's curriculum, realised (``ga.seed_population`` starts from it)."""
+    stochastic_policy: Policy | None = None
+    """The policy with its exploration noise (``ga.selection="learnability"`` rolls it out)."""
 
 
 def empty_search_stats() -> GAStats:
@@ -78,6 +85,27 @@ def empty_search_stats() -> GAStats:
     )
 
 
+def curriculum_stats(
+    genomes: Sequence[Genome], realised: Sequence[Genome], genes_used: Sequence[int] | None = None
+) -> dict[str, float]:
+    """Length, fallback and distance figures of a curriculum (for `GAStats`).
+
+    ``genes_used`` (per scenario, how many of its own genes it consumed) gives the fallback
+    figures; without it they are computed as if every draw came from the genes.
+    """
+    if not genomes:
+        return {}
+    used = list(genes_used) if genes_used is not None else [len(r) for r in realised]
+    fallback = [len(r) - u for r, u in zip(realised, used, strict=True)]
+    return {
+        "mean_genome_length": float(np.mean([len(g) for g in genomes])),
+        "mean_realised_length": float(np.mean([len(r) for r in realised])),
+        "fallback_share": float(np.mean([f > 0 for f in fallback])),
+        "mean_fallback_draws": float(np.mean(fallback)),
+        "curriculum_genetic_distance": mean_consecutive_distance(realised),
+    }
+
+
 def search_stats(
     curriculum: list[Genome],
     results: list[EpisodeResult],
@@ -85,7 +113,10 @@ def search_stats(
     seconds: float,
     extra: dict[str, float],
 ) -> GAStats:
-    """Stats of a one-shot search: ``results`` are its rollouts, ``curriculum`` its output."""
+    """Stats of a one-shot search: ``results`` are its rollouts, ``curriculum`` its output.
+
+    The curriculum's realised scenarios are filled in later (`with_realised`).
+    """
     failures = sum(r.failed for r in results)
     return GAStats(
         iterations=1 if results else 0,
@@ -95,10 +126,45 @@ def search_stats(
         curriculum_size=len(curriculum),
         population_failure_rates=[failures / len(results)] if results else [],
         mean_genome_length=float(np.mean([len(g) for g in curriculum])) if curriculum else 0.0,
-        curriculum_genetic_distance=mean_consecutive_distance(curriculum),
+        curriculum_genetic_distance=0.0,
         seconds=seconds,
         extra=extra,
     )
+
+
+def with_realised(result: CurriculumResult, benchmark: str) -> CurriculumResult:
+    """``result`` with its realised scenarios and the stats computed on them.
+
+    The GA records them from its rollouts; the other searches' curricula are realised here
+    (each benchmark draws its whole scenario at reset).
+    """
+    if result.realised or not result.genomes:
+        return result
+    sampler = ScenarioSampler(benchmark)
+    try:
+        used, realised = [], []
+        for genome in result.genomes:
+            realised.append(sampler.realise(genome))
+            used.append(sampler.genes_used)
+    finally:
+        sampler.close()
+    stats = result.stats.model_copy(update=curriculum_stats(result.genomes, realised, used))
+    return replace(result, realised=realised, stats=stats)
+
+
+def sized_target(curriculum_size: int, episode_steps: int, lengths: Sequence[int]) -> int:
+    """How many scenarios an epoch of ``episode_steps`` steps plays about once each.
+
+    ``episode_steps / mean(lengths)`` (rounded up), where ``lengths`` are the frozen policy's
+    episode lengths on the failures found so far; never more than ``curriculum_size``.
+    """
+    if not lengths:
+        return curriculum_size
+    return max(1, min(curriculum_size, math.ceil(episode_steps / float(np.mean(lengths)))))
+
+
+LearnabilityScorer = Callable[[list[Genome]], list[float]]
+"""Success probability of the current policy on each scenario (``ga.selection="learnability"``)."""
 
 
 def generate_curriculum(
@@ -112,11 +178,19 @@ def generate_curriculum(
     use_mutation: bool = True,
     breed: bool = True,
     on_iteration: Callable[[IterationReport], None] | None = None,
+    episode_steps: int | None = None,
+    initial: Sequence[Genome] = (),
+    learnability: LearnabilityScorer | None = None,
 ) -> CurriculumResult:
     """Search for scenarios ``policy`` fails; return them as the next epoch's curriculum.
 
     ``breed=False`` draws every population afresh (the RandomFailure ablation); the crossover
-    and mutation switches give the NoCrossover / NoMutation ablations.
+    and mutation switches give the NoCrossover / NoMutation ablations. ``episode_steps`` (the
+    epoch's training steps, for ``ga.consumption="sized"``) caps the curriculum at the number
+    of episodes the epoch is expected to play (`sized_target`). ``initial`` genomes open the
+    first population (``ga.seed_population``), random ones fill it up. With ``learnability``
+    (``ga.selection="learnability"``) the search collects ``learnability_pool`` times the
+    target, and keeps the failures of highest ``p (1 - p)``.
     """
     start = time.perf_counter()
     sampler = sampler or ScenarioSampler(pool.benchmark)
@@ -124,18 +198,29 @@ def generate_curriculum(
     def random_genome() -> Genome:
         return sampler.random(rng)
 
+    def wanted(found: list[EpisodeResult]) -> tuple[int, int]:
+        """(curriculum target, failures to search for)."""
+        target = config.curriculum_size
+        if episode_steps is not None:
+            target = sized_target(target, episode_steps, [r.length for r in found])
+        if learnability is None:
+            return target, target
+        return target, math.ceil(config.learnability_pool * target)
+
     steps_before = pool.env_steps
-    population = [random_genome() for _ in range(config.population_size)]
-    curriculum: list[Genome] = []
+    population = list(initial[: config.population_size])
+    population += [random_genome() for _ in range(config.population_size - len(population))]
+    found: list[EpisodeResult] = []
     rates: list[float] = []
     episodes = 0
     iteration = 0
     for iteration in range(1, config.max_iterations + 1):
         results = pool.run(population, policy)
         episodes += len(results)
-        failures = [r.genome for r in results if r.failed]
+        failures = [r for r in results if r.failed]
         rates.append(len(failures) / len(results))
-        curriculum.extend(failures)
+        found.extend(failures)
+        target, search = wanted(found)
         if on_iteration is not None:
             on_iteration(
                 IterationReport(
@@ -143,15 +228,16 @@ def generate_curriculum(
                     max_iterations=config.max_iterations,
                     population=len(results),
                     failures=len(failures),
-                    curriculum=min(len(curriculum), config.curriculum_size),
-                    curriculum_target=config.curriculum_size,
+                    curriculum=min(len(found), search),
+                    curriculum_target=search,
                 )
             )
-        if len(curriculum) >= config.curriculum_size or iteration == config.max_iterations:
+        if len(found) >= search or iteration == config.max_iterations:
             break
         if breed:
+            parents = [r.realised if config.breed_on == "realised" else r.genome for r in failures]
             population = next_population(
-                failures,
+                parents,
                 config.population_size,
                 rng,
                 random_genome,
@@ -162,17 +248,31 @@ def generate_curriculum(
             )
         else:
             population = [random_genome() for _ in range(config.population_size)]
-    found = len(curriculum)
-    curriculum = curriculum[: config.curriculum_size]
+    target, search = wanted(found)
+    kept = found[:search]
+    extra: dict[str, float] = {"curriculum_target": float(target)}
+    if learnability is not None and kept:
+        success = learnability([r.realised for r in kept])
+        scores = [p * (1.0 - p) for p in success]
+        best = sorted(range(len(kept)), key=lambda i: -scores[i])[:target]
+        chosen = sorted(best)  # generation order among the kept
+        extra["learnability"] = float(np.mean([scores[i] for i in chosen]))
+        extra["solvable_share"] = float(np.mean([success[i] > 0 for i in chosen]))
+        kept = [kept[i] for i in chosen]
+    kept = kept[:target]
+    genomes = [r.genome for r in kept]
+    realised = [r.realised for r in kept]
+    figures = {"mean_genome_length": 0.0, "curriculum_genetic_distance": 0.0}
+    figures.update(curriculum_stats(genomes, realised, [r.genes_used for r in kept]))
     stats = GAStats(
         iterations=iteration,
         episodes=episodes,
         env_steps=pool.env_steps - steps_before,
-        failures_found=found,
-        curriculum_size=len(curriculum),
+        failures_found=len(found),
+        curriculum_size=len(kept),
         population_failure_rates=rates,
-        mean_genome_length=float(np.mean([len(g) for g in curriculum])) if curriculum else 0.0,
-        curriculum_genetic_distance=mean_consecutive_distance(curriculum),
         seconds=time.perf_counter() - start,
+        extra=extra,
+        **figures,
     )
-    return CurriculumResult(genomes=curriculum, stats=stats)
+    return CurriculumResult(genomes=genomes, stats=stats, realised=realised)

@@ -1,8 +1,12 @@
-"""Genetic distance: Levenshtein distance between gene sequences (paper, "Ablation Study").
+"""Genetic distance: Levenshtein distance between realised scenarios (paper, "Ablation Study").
 
 "The minimum number of variables that have to be changed, added, and deleted to convert the
-previous example to the new example." Genes are compared exactly: genes copied by crossover
-are identical floats, fresh ones differ with probability 1.
+previous example to the new example." The sequences compared are *realised* scenarios — every
+draw an episode made, fallback draws included, genes it never used dropped
+(`EpisodeResult.realised`, `Curriculum.realised`, `ScenarioSampler.realise`) — so two genomes
+that realise the same scenario are at distance 0, and a difference in genes nobody drew does
+not count. Genes are compared exactly: genes copied by crossover are identical floats, fresh
+ones differ with probability 1.
 """
 
 from __future__ import annotations
@@ -17,9 +21,14 @@ from rapidfuzz.process import cdist
 from schemas import Genome
 
 
+def gene_distance(a: Sequence[float], b: Sequence[float]) -> int:
+    """Edit distance between two gene sequences."""
+    return int(Levenshtein.distance(a, b))
+
+
 def genetic_distance(a: Genome, b: Genome) -> int:
-    """Edit distance between the gene sequences of ``a`` and ``b``."""
-    return int(Levenshtein.distance(a.genes, b.genes))
+    """Edit distance between the genes of ``a`` and ``b`` (pass realised scenarios)."""
+    return gene_distance(a.genes, b.genes)
 
 
 def consecutive_distances(genomes: Sequence[Genome]) -> list[int]:

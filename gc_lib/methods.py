@@ -3,7 +3,8 @@
 GC and its ablations (paper, "Ablation Study") differ only in how the curriculum is made:
 
 - ``gc``: Genetic Curriculum. The GA searches for failures of the frozen policy; training
-  plays them in generation order, one per episode (cycling if the epoch outlasts them).
+  plays them one per episode, as ``ga.consumption`` says (by default a curriculum sized to
+  the epoch's expected episodes, in a seeded random order, cycling if the epoch outlasts it).
 - ``gc-no-mutation``: the GA without mutation (it can only recombine its initial genes).
 - ``gc-no-crossover``: the GA without crossover (offspring are single-parent mutants).
 - ``random-failure``: fresh random populations every iteration, keeping the failures: a
@@ -41,11 +42,13 @@ from gc_lib.curriculum_generation import (
     CurriculumResult,
     empty_search_stats,
     generate_curriculum,
+    with_realised,
 )
 from gc_lib.fpo import fpo_curriculum
+from gc_lib.learnability import success_probabilities
 from gc_lib.poet import poet_curriculum, poet_trainer
 from gc_lib.scenarios import ScenarioSampler
-from gc_lib.schedules import CurriculumSchedule, RandomSchedule, ScenarioSchedule
+from gc_lib.schedules import CurriculumSchedule, MixedSchedule, RandomSchedule, ScenarioSchedule
 from gc_lib.seeding import stream
 from gc_lib.spdl import spdl_curriculum
 from gc_lib.training import ProgressFn, train_epoch
@@ -114,25 +117,45 @@ assert set(METHODS) == set(get_args(MethodId)), "schemas.MethodId and METHODS di
 
 
 def make_curriculum(request: CurriculumRequest) -> CurriculumResult:
-    """The curriculum of ``request.epoch`` for the run's method (empty for methods without)."""
+    """The curriculum of ``request.epoch`` for the run's method (empty for methods without),
+    with the realised scenario of each of its genomes."""
     method = METHODS[request.config.method]
     if method.builder is not None:
-        return method.builder(request)
+        return with_realised(method.builder(request), request.config.benchmark)
     if method.search is None:
         return CurriculumResult(genomes=[], stats=empty_search_stats())
     search = method.search
-    ga = request.config.ga
+    config = request.config
+    ga = config.ga
     if search.single_scenario:
         ga = ga.model_copy(update={"curriculum_size": 1})
+    learnability = None
+    if ga.selection == "learnability":
+        if request.stochastic_policy is None:
+            raise ValueError("ga.selection='learnability' needs the stochastic policy")
+        policy = request.stochastic_policy
+
+        def learnability(genomes: list[Genome]) -> list[float]:
+            return success_probabilities(
+                request.pool,
+                policy,
+                genomes,
+                ga.learnability_rollouts,
+                stream(config.seed, "learnability", request.epoch),
+            )
+
     return generate_curriculum(
         request.pool,
         request.policy,
         ga,
-        stream(request.config.seed, "ga", request.epoch),
+        stream(config.seed, "ga", request.epoch),
         use_crossover=search.use_crossover,
         use_mutation=search.use_mutation,
         breed=search.breed,
         on_iteration=request.on_iteration,
+        episode_steps=config.steps_per_epoch if ga.consumption == "sized" else None,
+        initial=request.previous_curriculum if ga.seed_population else (),
+        learnability=learnability,
     )
 
 
@@ -154,12 +177,17 @@ def train_for_method(
 
 
 def training_schedule(config: RunConfig, epoch: int, curriculum: list[Genome]) -> ScenarioSchedule:
-    """Which scenario each training episode of ``epoch`` plays."""
+    """Which scenario each training episode of ``epoch`` plays (``ga.consumption``,
+    ``ga.random_share``); fresh random scenarios when there is no curriculum."""
+    fresh = RandomSchedule(ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch))
     if not curriculum:
-        return RandomSchedule(
-            ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch)
+        return fresh
+    order = None
+    if config.ga.consumption in ("shuffled", "sized"):
+        order = stream(config.seed, "order", epoch).permutation(len(curriculum)).tolist()
+    schedule = CurriculumSchedule(curriculum, order)
+    if config.ga.random_share > 0:
+        return MixedSchedule(
+            schedule, fresh, config.ga.random_share, stream(config.seed, "mix", epoch)
         )
-    if config.ga.training_order == "shuffled":
-        order = stream(config.seed, "order", epoch).permutation(len(curriculum))
-        curriculum = [curriculum[i] for i in order]
-    return CurriculumSchedule(curriculum)
+    return schedule

@@ -49,15 +49,17 @@ def replay_genome(
     genome: Genome,
     policy: Policy,
     *,
-    max_episode_steps: int = 1000,
+    max_episode_steps: int | None = None,
     render_to: Path | None = None,
     fps: int = 30,
 ) -> Replay:
-    """Play ``genome`` once with ``policy`` (one observation at a time)."""
+    """Play ``genome`` once with ``policy`` (one observation at a time).
+
+    ``max_episode_steps`` None: the benchmark's own budget.
+    """
+    budget = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     env = make_env(
-        genome.benchmark,
-        render_mode="rgb_array" if render_to is not None else None,
-        max_episode_steps=max_episode_steps,
+        genome.benchmark, render_mode="rgb_array" if render_to is not None else None, **budget
     )
     obs, info = env.reset(options={"genome": genome})
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}

@@ -30,6 +30,14 @@ class EpisodeResult:
     length: int
     genes_used: int
     """How many of the genome's genes the scenario consumed (the rest came from its seed)."""
+    realised: Genome
+    """The scenario the episode actually drew: one gene per draw, fallback draws included,
+    unused genes dropped (replays exactly like ``genome``)."""
+
+    @property
+    def fallback_draws(self) -> int:
+        """Scenario draws that came from the seed's stream, not from the genome's genes."""
+        return len(self.realised.genes) - self.genes_used
 
 
 ProgressFn = Callable[[int, int], None]
@@ -104,6 +112,7 @@ class RolloutPool:
                         reward=returns[slot],
                         length=lengths[slot],
                         genes_used=env.tape.genes_used,
+                        realised=env.recorded_genome(),
                     )
                     self.env_steps += lengths[slot]
                     self.episodes += 1

@@ -4,7 +4,8 @@ Layout::
 
     RUN_DIR/
       manifest.json          config, MLflow run id, committed epochs (written last, atomically)
-      test_set.json          the held-out scenarios (fixed per benchmark and size)
+      test_set.json          the held-out test scenarios (fixed per benchmark and size)
+      validation_set.json    the held-out validation scenarios (selects the deployed epoch)
       epochs/0000/           the untrained agent (policy.zip, policy.buffer.pkl)
       epochs/0001/           curriculum.json, ga_stats.json, policy.zip, policy.buffer.pkl,
                              train_stats.json, evaluation.json (and search_state.json for
@@ -43,6 +44,15 @@ def write_atomic(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
+
+
+def write_genomes(path: Path, genomes: list[Genome]) -> None:
+    """One genome per line (JSON lines), atomically."""
+    write_atomic(path, "".join(g.model_dump_json() + "\n" for g in genomes))
+
+
+def read_genomes(path: Path) -> list[Genome]:
+    return [Genome.model_validate_json(line) for line in path.read_text().splitlines() if line]
 
 
 class RunStore:
@@ -122,13 +132,24 @@ class RunStore:
     def write_search_state(self, epoch: int, state: dict[str, Any]) -> None:
         write_atomic(self.search_state_path(epoch), json.dumps(state))
 
+    @property
+    def validation_set_path(self) -> Path:
+        return self.root / "validation_set.json"
+
     def write_test_set(self, genomes: list[Genome]) -> None:
-        lines = "\n".join(g.model_dump_json() for g in genomes)
-        write_atomic(self.test_set_path, lines + "\n")
+        write_genomes(self.test_set_path, genomes)
 
     def read_test_set(self) -> list[Genome]:
-        text = self.test_set_path.read_text()
-        return [Genome.model_validate_json(line) for line in text.splitlines() if line]
+        return read_genomes(self.test_set_path)
+
+    def write_validation_set(self, genomes: list[Genome]) -> None:
+        write_genomes(self.validation_set_path, genomes)
+
+    def read_validation_set(self) -> list[Genome]:
+        """The validation scenarios (empty for a run without a validation set)."""
+        if not self.validation_set_path.exists():
+            return []
+        return read_genomes(self.validation_set_path)
 
     def summary(self) -> RunSummary:
         """The run as a `RunSummary` (what the training flow returns), from its manifest."""
@@ -136,12 +157,14 @@ class RunStore:
         return RunSummary(
             benchmark=manifest.config.benchmark,
             method=manifest.config.method,
+            label=manifest.config.name,
             seed=manifest.config.seed,
             run_dir=str(self.root),
             mlflow_run_id=manifest.mlflow_run_id,
             experiment_name=manifest.experiment_name,
             model_uri=manifest.registered_model,
             epochs=manifest.epochs,
+            final_test=manifest.final_test,
         )
 
     def commit_epoch(self, record: EpochRecord) -> RunManifest:

@@ -2,41 +2,71 @@
 
 `ScheduledScenarios` wraps a benchmark environment so that every episode the RL algorithm
 starts (SB3 calls ``reset()`` without options) plays the schedule's next genome. It also
-records what training saw: episodes, failures, returns and the genetic distance between
-consecutive loaded scenarios (the paper's "mean genetic distance", measured "every time a new
-example is loaded during training").
+records what training saw: episodes, failures, returns, which curriculum scenarios were played
+(`CurriculumSchedule.coverage`) and the genetic distance between the realised scenarios of
+consecutive episodes (the paper's "mean genetic distance", measured "every time a new example
+is loaded during training").
+
+A scenario counts as played once its episode has taken a step: SB3 resets the environment
+right after the last step of an epoch, and that scenario is not played in this epoch.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
 
-from gc_lib.genetic_distance import genetic_distance
+from gc_lib.genetic_distance import gene_distance
 from gc_lib.scenarios import ScenarioSampler
+from gc_lib.tape import GeneTape
 from schemas import Genome
 
 
 class ScenarioSchedule(Protocol):
-    def next(self) -> Genome: ...
+    def next(self) -> Genome:
+        """The scenario of the next episode."""
+        ...
+
+    def started(self) -> None:
+        """The scenario last returned by `next` took its first step."""
+        ...
 
 
 class CurriculumSchedule:
-    """The curriculum's genomes in generation order, one per episode, cycling when exhausted."""
+    """A curriculum's genomes, one per episode, in ``order`` (default: as given), cycling."""
 
-    def __init__(self, genomes: Sequence[Genome]) -> None:
+    def __init__(self, genomes: Sequence[Genome], order: Sequence[int] | None = None) -> None:
         if not genomes:
             raise ValueError("a curriculum schedule needs at least one genome")
         self.genomes = list(genomes)
-        self._index = 0
+        self.order = list(range(len(genomes))) if order is None else [int(i) for i in order]
+        if sorted(self.order) != list(range(len(genomes))):
+            raise ValueError("order must be a permutation of the curriculum's indices")
+        self._served = 0
+        self._last = -1
+        self._played: set[int] = set()
 
     def next(self) -> Genome:
-        genome = self.genomes[self._index % len(self.genomes)]
-        self._index += 1
-        return genome
+        self._last = self.order[self._served % len(self.order)]
+        self._served += 1
+        return self.genomes[self._last]
+
+    def started(self) -> None:
+        self._played.add(self._last)
+
+    @property
+    def played(self) -> set[int]:
+        """Indices (into the curriculum) of the scenarios played so far."""
+        return set(self._played)
+
+    @property
+    def coverage(self) -> float:
+        """Share of the curriculum's scenarios played so far."""
+        return len(self._played) / len(self.genomes)
 
 
 class RandomSchedule:
@@ -49,6 +79,49 @@ class RandomSchedule:
     def next(self) -> Genome:
         return self.sampler.random(self.rng)
 
+    def started(self) -> None:
+        pass
+
+
+class MixedSchedule:
+    """Each episode a fresh random scenario with probability ``share``, else the curriculum's
+    next one (prioritized level replay's mix of new and replayed levels)."""
+
+    def __init__(
+        self,
+        curriculum: CurriculumSchedule,
+        fresh: RandomSchedule,
+        share: float,
+        rng: np.random.Generator,
+    ) -> None:
+        if not 0.0 <= share < 1.0:
+            raise ValueError(f"share must lie in [0, 1), got {share}")
+        self.curriculum = curriculum
+        self.fresh = fresh
+        self.share = share
+        self.rng = rng
+        self.random_episodes = 0
+        self._from_fresh = False
+
+    def next(self) -> Genome:
+        self._from_fresh = bool(self.rng.random() < self.share)
+        return self.fresh.next() if self._from_fresh else self.curriculum.next()
+
+    def started(self) -> None:
+        if self._from_fresh:
+            self.random_episodes += 1
+        else:
+            self.curriculum.started()
+
+
+def curriculum_of(schedule: ScenarioSchedule) -> CurriculumSchedule | None:
+    """The curriculum a schedule plays from, if any."""
+    if isinstance(schedule, CurriculumSchedule):
+        return schedule
+    if isinstance(schedule, MixedSchedule):
+        return schedule.curriculum
+    return None
+
 
 class ScheduledScenarios(gym.Wrapper):
     """Plays one scheduled genome per episode; keeps training-side statistics."""
@@ -56,12 +129,11 @@ class ScheduledScenarios(gym.Wrapper):
     def __init__(self, env: gym.Env, schedule: ScenarioSchedule) -> None:
         super().__init__(env)
         self.schedule = schedule
-        self.loaded = 0
-        self.distance_sum = 0.0
         self.episodes = 0
         self.failures = 0
         self.returns: list[float] = []
-        self._previous: Genome | None = None
+        self._tapes: list[GeneTape] = []
+        self._fresh = False
         self._return = 0.0
 
     def reset(
@@ -69,14 +141,15 @@ class ScheduledScenarios(gym.Wrapper):
     ) -> tuple[Any, dict[str, Any]]:
         # ``seed`` (SB3 passes one after set_random_seed) is ignored: the genome is the scenario.
         genome = self.schedule.next()
-        if self._previous is not None:
-            self.distance_sum += genetic_distance(self._previous, genome)
-        self._previous = genome
-        self.loaded += 1
+        self._fresh = True
         self._return = 0.0
         return self.env.reset(options={"genome": genome})
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        if self._fresh:
+            self._fresh = False
+            self.schedule.started()
+            self._tapes.append(self.env.unwrapped.tape)  # type: ignore[attr-defined]
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._return += float(reward)
         if terminated or truncated:
@@ -86,6 +159,25 @@ class ScheduledScenarios(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
     @property
+    def played(self) -> int:
+        """Episodes that took at least one step (the last may be unfinished)."""
+        return len(self._tapes)
+
+    @property
     def mean_genetic_distance(self) -> float:
-        """Mean distance between consecutive loaded scenarios (0.0 before the second)."""
-        return self.distance_sum / (self.loaded - 1) if self.loaded > 1 else 0.0
+        """Mean distance between the realised scenarios of consecutive played episodes."""
+        if len(self._tapes) < 2:
+            return 0.0
+        realised = [tape.recorded() for tape in self._tapes]
+        return float(np.mean([gene_distance(a, b) for a, b in itertools.pairwise(realised)]))
+
+    @property
+    def coverage(self) -> float | None:
+        curriculum = curriculum_of(self.schedule)
+        return None if curriculum is None else curriculum.coverage
+
+    @property
+    def random_episodes(self) -> int:
+        """Played episodes that drew a fresh random scenario instead of the curriculum's."""
+        schedule = self.schedule
+        return schedule.random_episodes if isinstance(schedule, MixedSchedule) else 0

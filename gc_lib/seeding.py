@@ -2,8 +2,9 @@
 
 Deriving each stream from a fixed key (not from a shared generator's state) makes an epoch
 reproduce exactly whether the run went straight through or was resumed from a checkpoint.
-Genome seeds for training and the GA lie in ``[0, 2**62)``; test-set seeds are ``2**62 + i``,
-so the held-out test set never shares a seed with any training or GA scenario.
+Genome seeds for training and the GA lie in ``[0, 2**62)``; test-set seeds are ``2**62 + i``
+and validation-set seeds ``2**62 + 2**61 + i``, so neither held-out set shares a seed with any
+training or GA scenario, nor with the other.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import numpy as np
 
 from gc_lib.benchmarks.scenario_env import SEED_SPACE
 
-Purpose = Literal["agent", "ga", "train", "evaluation", "adversary", "game", "order"]
+Purpose = Literal[
+    "agent", "ga", "train", "evaluation", "adversary", "game", "order", "mix", "learnability"
+]
 _PURPOSE_CODE: dict[str, int] = {
     "agent": 1,
     "ga": 2,
@@ -23,10 +26,15 @@ _PURPOSE_CODE: dict[str, int] = {
     "adversary": 5,
     "game": 6,
     "order": 7,
+    "mix": 8,
+    "learnability": 9,
 }
 
 TEST_SEED_BASE = SEED_SPACE
 """Test-set scenario ``i`` has seed ``TEST_SEED_BASE + i``."""
+VALIDATION_SEED_BASE = SEED_SPACE + SEED_SPACE // 2
+"""Validation-set scenario ``i`` has seed ``VALIDATION_SEED_BASE + i``: above the training seeds,
+far from the test seeds (a test set would need 2**61 scenarios to reach it)."""
 
 
 def stream(run_seed: int, purpose: Purpose, epoch: int = 0) -> np.random.Generator:

@@ -40,7 +40,7 @@ ProgressFn = Callable[[int, int], None]
 
 def env_kwargs(config: RunConfig) -> dict[str, int]:
     """Keyword arguments every benchmark environment of this run is built with."""
-    return {"max_episode_steps": config.env.max_episode_steps}
+    return {"max_episode_steps": config.max_episode_steps}
 
 
 class _Progress(BaseCallback):
@@ -170,6 +170,8 @@ def train_epoch(
         failures=env.failures,
         mean_reward=float(np.mean(env.returns)) if env.returns else None,
         mean_genetic_distance=env.mean_genetic_distance,
+        curriculum_coverage=env.coverage,
+        random_episodes=env.random_episodes,
         total_steps=int(model.num_timesteps),
         adversary_steps=adversary_steps,
         seconds=time.perf_counter() - start,

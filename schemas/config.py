@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from schemas.benchmark import BenchmarkId
+from schemas.benchmark import EPISODE_BUDGETS, BenchmarkId
 
 MethodId = Literal[
     "gc",
@@ -30,7 +30,10 @@ MethodId = Literal[
 """Training method (see `gc_lib.methods` and docs/methods.md)."""
 
 ParentSelection = Literal["shorter", "literal", "uniform"]
-TrainingOrder = Literal["generation", "shuffled"]
+Consumption = Literal["generation", "shuffled", "sized"]
+BreedOn = Literal["realised", "raw"]
+CurriculumSelection = Literal["found", "learnability"]
+LABEL_PATTERN = r"^[a-z0-9][a-z0-9._+-]*$"
 
 
 def _check_ent_coef(value: object) -> str | float:
@@ -42,16 +45,17 @@ def _check_ent_coef(value: object) -> str | float:
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class EnvConfig(_Strict):
     """Benchmark environment settings shared by training, the GA and evaluation."""
 
-    max_episode_steps: int = Field(
-        1000,
+    max_episode_steps: int | None = Field(
+        None,
         ge=1,
-        description="Step budget of an episode; not reaching the goal within it is a failure.",
+        description="Step budget of an episode; not reaching the goal within it is a failure. "
+        "None: the benchmark's stock budget (2000 for the BipedalWalkers, 1000 for the others).",
     )
 
 
@@ -98,13 +102,51 @@ class GAConfig(_Strict):
         description="'shorter' (the paper's text: shorter failures more likely), 'literal' (the "
         "printed equation 1/(max L - L + 1), which favours longer ones) or 'uniform'.",
     )
-    training_order: TrainingOrder = Field(
-        "generation",
-        description="Order in which training episodes play a curriculum (gc, its ablations, "
-        "spdl, fpo): "
-        "'generation' (the order the search found them, the paper's) or 'shuffled' (a seeded "
-        "permutation per epoch, so that an epoch with fewer episodes than curriculum "
-        "scenarios also plays the later, evolved ones).",
+    consumption: Consumption = Field(
+        "sized",
+        description="How training consumes a curriculum (gc, its ablations, spdl, fpo). "
+        "'generation': the curriculum_size failures in the order the search found them, one per "
+        "episode (the paper's order; an epoch with fewer episodes than scenarios never plays the "
+        "tail, which holds the evolved ones). 'shuffled': the same scenarios in a seeded random "
+        "order. 'sized': the curriculum is capped at the number of episodes the epoch is "
+        "expected to play (steps_per_epoch / the mean length of the frozen policy's failing "
+        "episodes, measured by the search), so each scenario is played about once per epoch, "
+        "in a seeded random order (the paper sizes its curriculum as 'how many times the "
+        "simulators are reset per epoch'). See curriculum_coverage in the metrics.",
+    )
+    breed_on: BreedOn = Field(
+        "realised",
+        description="What the GA breeds from a failing scenario: 'realised' (every draw the "
+        "episode made, fallback draws included, unused genes dropped) or 'raw' (the genes as "
+        "bred, whose missing draws come from the seed's stream).",
+    )
+    random_share: float = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        description="Share of training episodes that play a fresh random scenario instead of "
+        "the next curriculum scenario (as prioritized level replay mixes new levels in); 0: "
+        "the paper's method.",
+    )
+    seed_population: bool = Field(
+        False,
+        description="Start each epoch's GA from the previous epoch's curriculum (realised; "
+        "topped up with random genomes to population_size) instead of a random population: the "
+        "scenarios that still fail go straight into the new curriculum.",
+    )
+    selection: CurriculumSelection = Field(
+        "found",
+        description="Which failures make the curriculum: 'found' (the first curriculum_size "
+        "found, the paper's) or 'learnability' (search until learnability_pool × "
+        "curriculum_size failures, estimate each one's success probability p with "
+        "learnability_rollouts episodes of the stochastic policy, keep the highest p(1 - p): "
+        "Sampling For Learnability, Rutherford et al. 2024).",
+    )
+    learnability_pool: float = Field(
+        2.0, ge=1, description="selection='learnability': failures searched per kept one."
+    )
+    learnability_rollouts: int = Field(
+        4, ge=2, description="selection='learnability': stochastic episodes per failure."
     )
 
 
@@ -164,23 +206,58 @@ class AdversaryConfig(_Strict):
     )
 
 
+class Variant(_Strict):
+    """One row of a comparison: a method with its own overrides (and seed count)."""
+
+    label: str = Field(
+        pattern=LABEL_PATTERN, description="Row name; also names its runs' directories."
+    )
+    method: MethodId = Field(description="Training method.")
+    seeds: int | None = Field(None, ge=1, description="Seeds 0..seeds-1; None: the comparison's.")
+    overrides: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Dotted config overrides of this row, applied after the comparison's.",
+    )
+
+
 class CompareConfig(_Strict):
-    """A comparison: every method × seed trained with one preset, then tabulated."""
+    """A comparison: every method (or variant) × seed trained with one preset, then tabulated.
+
+    ``methods`` are rows named after their method; ``variants`` add rows with their own
+    overrides, e.g. ``{label = "gc-generation", method = "gc", overrides =
+    {"ga.consumption" = "generation"}}``. Runs are trained seed by seed (seed 0 of every row,
+    then seed 1, ...), so an interrupted comparison has the most rows covered.
+    """
 
     benchmark: BenchmarkId = Field(description="Benchmark to compare on.")
-    methods: list[MethodId] = Field(min_length=1, description="Methods, in table order.")
-    seeds: int = Field(1, ge=1, description="Seeds 0..seeds-1 per method.")
+    methods: list[MethodId] = Field(default_factory=list, description="Methods, in table order.")
+    variants: list[Variant] = Field(
+        default_factory=list, description="Further rows (after the methods), in table order."
+    )
+    seeds: int = Field(1, ge=1, description="Seeds 0..seeds-1 per row (unless a row says).")
     preset: str = Field("demo", description="Preset every run starts from.")
     overrides: dict[str, Any] = Field(
         default_factory=dict, description="Dotted config overrides applied to every run."
     )
 
-    @field_validator("methods")
-    @classmethod
-    def _unique(cls, methods: list[str]) -> list[str]:
-        if len(set(methods)) != len(methods):
-            raise ValueError(f"methods must be distinct, got {methods}")
-        return methods
+    @model_validator(mode="after")
+    def _rows(self) -> CompareConfig:
+        labels = [row.label for row in self.rows()]
+        if not labels:
+            raise ValueError("a comparison needs at least one method or variant")
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"row labels must be distinct, got {labels}")
+        return self
+
+    def rows(self) -> list[Variant]:
+        """Every row, methods first."""
+        return [Variant(label=m, method=m) for m in self.methods] + list(self.variants)
+
+    def labels(self) -> list[str]:
+        return [row.label for row in self.rows()]
+
+    def seeds_of(self, row: Variant) -> int:
+        return row.seeds or self.seeds
 
 
 class RunConfig(_Strict):
@@ -188,11 +265,30 @@ class RunConfig(_Strict):
 
     benchmark: BenchmarkId = Field(description="Benchmark to train on.")
     method: MethodId = Field("gc", description="Training method (see docs/methods.md).")
+    label: str | None = Field(
+        None,
+        pattern=LABEL_PATTERN,
+        description="Name of this variant in comparisons and the MLflow run name (e.g. "
+        "gc-generation for gc with another consumption rule); None: the method.",
+    )
     preset: str = Field("custom", description="Name of the preset this config started from.")
     seed: int = Field(0, ge=0, le=2**31 - 1, description="Run seed (agent, GA, scenarios).")
     epochs: int = Field(ge=1, description="Epochs of GA + training + evaluation.")
     steps_per_epoch: int = Field(ge=1, description="Environment steps of training per epoch.")
     test_set_size: int = Field(ge=1, description="Held-out random scenarios for evaluation.")
+    validation_set_size: int = Field(
+        0,
+        ge=0,
+        description="Random scenarios, apart from the test set, every epoch's policy is also "
+        "scored on; the epoch with the lowest validation failure rate is the run's selected "
+        "policy (the one registered). 0: no validation, the last epoch is selected.",
+    )
+    final_test_set_size: int = Field(
+        0,
+        ge=0,
+        description="After the last epoch, the final and the selected policy are tested on "
+        "this many held-out scenarios (the test set's seeds, extended). 0: not done.",
+    )
     rollout_envs: int = Field(
         100, ge=1, description="Environments stepped together (one batched policy call a step)."
     )
@@ -205,6 +301,23 @@ class RunConfig(_Strict):
     ga: GAConfig = Field(default_factory=GAConfig)
     adversary: AdversaryConfig = Field(default_factory=AdversaryConfig)
     baselines: BaselineConfig = Field(default_factory=BaselineConfig)
+
+    @model_validator(mode="after")
+    def _benchmark_budget(self) -> RunConfig:
+        if self.env.max_episode_steps is None:
+            self.env = EnvConfig(max_episode_steps=EPISODE_BUDGETS[self.benchmark])
+        return self
+
+    @property
+    def name(self) -> str:
+        """The variant's name: ``label``, else the method."""
+        return self.label or self.method
+
+    @property
+    def max_episode_steps(self) -> int:
+        """The episode step budget (always set once validated)."""
+        assert self.env.max_episode_steps is not None
+        return self.env.max_episode_steps
 
     def flat_params(self) -> dict[str, str]:
         """Every field as ``dotted.name -> str(value)``, for MLflow params."""

@@ -53,7 +53,7 @@ class Genome(BaseModel):
     ``genes.<index>``, an unknown benchmark as ``benchmark``.
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     benchmark: BenchmarkId = Field(description="Benchmark this scenario belongs to.")
     seed: StrictInt = Field(
@@ -93,7 +93,31 @@ class Curriculum(BaseModel):
     benchmark: BenchmarkId
     epoch: StrictInt = Field(ge=0, description="Epoch (1-based) this curriculum trains.")
     method: str = Field(description="Method that produced it (gc, base, ...).")
-    genomes: list[Genome] = Field(description="Scenarios in generation order.")
+    genomes: list[Genome] = Field(description="Scenarios in generation order, as bred.")
+    realised: list[Genome] = Field(
+        default_factory=list,
+        description="The scenario each genome realised when it was found (every draw its "
+        "episode made, fallback draws included, unused genes dropped), in the same order. "
+        "It replays exactly like the genome; genetic distance is measured on it.",
+    )
+
+    @field_validator("realised", mode="after")
+    @classmethod
+    def _parallel(cls, realised: list[Genome], info: ValidationInfo) -> list[Genome]:
+        genomes = info.data.get("genomes")
+        if realised and genomes is not None and len(realised) != len(genomes):
+            raise ValueError(
+                f"{len(realised)} realised scenarios for {len(genomes)} genomes (one each)"
+            )
+        for i, (genome, real) in enumerate(zip(genomes or [], realised, strict=False)):
+            if (real.benchmark, real.seed) != (genome.benchmark, genome.seed):
+                raise ValueError(f"realised scenario {i} is not of genome {i}'s benchmark and seed")
+        return realised
+
+    @property
+    def scenarios(self) -> list[Genome]:
+        """What training plays: the realised scenarios (the genomes if not recorded)."""
+        return self.realised or self.genomes
 
     @field_validator("genomes", mode="after")
     @classmethod

@@ -11,7 +11,7 @@ from schemas.config import RunConfig
 
 
 class _Record(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class EvaluationResult(_Record):
@@ -39,9 +39,24 @@ class GAStats(_Record):
     failures_found: int = Field(ge=0)
     curriculum_size: int = Field(ge=0)
     population_failure_rates: list[float] = Field(description="Failure rate of each iteration.")
-    mean_genome_length: float = Field(ge=0, description="Of the curriculum genomes.")
+    mean_genome_length: float = Field(ge=0, description="Of the curriculum genomes, as bred.")
+    mean_realised_length: float = Field(
+        0.0, ge=0, description="Of the curriculum's realised scenarios (draws per scenario)."
+    )
+    fallback_share: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="Share of curriculum scenarios with at least one draw from the seed's "
+        "fallback stream (on LunarLander that always includes the failure's severity).",
+    )
+    mean_fallback_draws: float = Field(
+        0.0, ge=0, description="Mean number of fallback draws per curriculum scenario."
+    )
     curriculum_genetic_distance: float = Field(
-        ge=0, description="Mean Levenshtein distance between consecutive curriculum genomes."
+        ge=0,
+        description="Mean Levenshtein distance between consecutive realised curriculum "
+        "scenarios, in generation order.",
     )
     seconds: float = Field(ge=0)
     extra: dict[str, float] = Field(
@@ -58,7 +73,19 @@ class TrainStats(_Record):
     failures: int = Field(ge=0)
     mean_reward: float | None
     mean_genetic_distance: float = Field(
-        ge=0, description="Mean distance between consecutive scenarios as loaded in training."
+        ge=0,
+        description="Mean distance between the realised scenarios of consecutive training "
+        "episodes (the paper's, measured as each new example is loaded).",
+    )
+    curriculum_coverage: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="Share of the curriculum's scenarios played (at least one step) in "
+        "training; None without a curriculum.",
+    )
+    random_episodes: int = Field(
+        0, ge=0, description="Training episodes that played a fresh random scenario."
     )
     total_steps: int = Field(
         ge=0, description="The trained policy's own training steps since the start of the run."
@@ -74,6 +101,9 @@ class EpochRecord(_Record):
     ga: GAStats
     train: TrainStats
     evaluation: EvaluationResult
+    validation: EvaluationResult | None = Field(
+        None, description="The epoch's policy on the validation set (None: no validation set)."
+    )
     eval_seconds: float = Field(ge=0)
     env_steps_total: int = Field(ge=0, description="Training + GA env steps since the start.")
 
@@ -91,6 +121,9 @@ class EpochRecord(_Record):
             "ga_episodes": float(self.ga.episodes),
             "ga_env_steps": float(self.ga.env_steps),
             "mean_genome_length": self.ga.mean_genome_length,
+            "mean_realised_length": self.ga.mean_realised_length,
+            "fallback_share": self.ga.fallback_share,
+            "mean_fallback_draws": self.ga.mean_fallback_draws,
             "mean_genetic_distance": self.train.mean_genetic_distance,
             "curriculum_genetic_distance": self.ga.curriculum_genetic_distance,
             "train_episodes": float(self.train.episodes),
@@ -104,7 +137,44 @@ class EpochRecord(_Record):
             "eval_seconds": self.eval_seconds,
             "epoch_seconds": self.ga.seconds + self.train.seconds + self.eval_seconds,
             **{f"search_{key}": value for key, value in self.ga.extra.items()},
+            **self._optional_metrics(),
         }
+
+    def _optional_metrics(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        if self.train.curriculum_coverage is not None:
+            out["curriculum_coverage"] = self.train.curriculum_coverage
+        if self.validation is not None:
+            out["validation_failure_rate"] = self.validation.failure_rate
+            out["validation_mean_reward"] = self.validation.mean_reward
+        return out
+
+
+def select_epoch(records: list[EpochRecord]) -> int:
+    """The epoch whose policy a user would deploy: lowest validation failure rate, then highest
+    validation reward, then the later epoch. Without validation results: the last epoch.
+
+    It never looks at the test set, which therefore scores the chosen policy without bias.
+    """
+    if not records:
+        raise ValueError("no committed epoch to select from")
+    scored = [r for r in records if r.validation is not None]
+    if not scored:
+        return records[-1].epoch
+    best = min(
+        scored,
+        key=lambda r: (r.validation.failure_rate, -r.validation.mean_reward, -r.epoch),  # type: ignore[union-attr]
+    )
+    return best.epoch
+
+
+class FinalTest(_Record):
+    """The final and the validation-selected policies on the larger final test set."""
+
+    scenarios: int = Field(ge=1, description="Size of the final test set.")
+    selected_epoch: int = Field(ge=1)
+    final: EvaluationResult = Field(description="The last epoch's policy.")
+    selected: EvaluationResult = Field(description="The selected epoch's policy.")
 
 
 class RunManifest(_Record):
@@ -115,10 +185,17 @@ class RunManifest(_Record):
     experiment_name: str
     epochs: list[EpochRecord] = Field(default_factory=list)
     registered_model: str | None = Field(None, description="models:/name/version once finished.")
+    final_test: FinalTest | None = Field(
+        None, description="Set once finished, when the config asks for a final test set."
+    )
 
     @property
     def last_epoch(self) -> int:
         return self.epochs[-1].epoch if self.epochs else 0
+
+    @property
+    def selected_epoch(self) -> int:
+        return select_epoch(self.epochs)
 
     @classmethod
     def load(cls, path: str | Path) -> RunManifest:
@@ -138,31 +215,60 @@ class RunSummary(_Record):
 
     benchmark: str
     method: str
+    label: str = Field(description="Row name in comparisons (the config's label or method).")
     seed: int
     run_dir: str
     mlflow_run_id: str
     experiment_name: str
     model_uri: str | None
     epochs: list[EpochRecord]
+    final_test: FinalTest | None = None
 
     @property
     def final(self) -> EvaluationResult:
         return self.epochs[-1].evaluation
 
+    @property
+    def selected_epoch(self) -> int:
+        return select_epoch(self.epochs)
+
+
+class SeedEstimate(_Record):
+    """One figure of a comparison row: its mean, standard error and every seed's value."""
+
+    mean: float
+    stderr: float = Field(ge=0, description="Over seeds; with one seed, that run's test-set s.e.")
+    per_seed: list[float] = Field(description="Each seed's value, in seed order.")
+
 
 class MethodResult(_Record):
-    """One method's row of a comparison: final-epoch test results over its seeds."""
+    """One row of a comparison (a method or a labelled variant of one) over its seeds.
 
+    ``failure_rate`` / ``reward`` are the last epoch's policy, ``selected_*`` the policy of the
+    epoch chosen on the validation set; both on the final test set when the runs have one
+    (``test_scenarios`` says how many scenarios), else on the per-epoch test set.
+    """
+
+    label: str = Field(description="Row name (the method, or a variant's label).")
     method: str
     seeds: int = Field(ge=1)
     run_ids: list[str]
-    reward: float
-    reward_stderr: float = Field(
-        ge=0, description="Over seeds when there are several, else the test-set error."
+    test_scenarios: int = Field(ge=1)
+    reward: SeedEstimate
+    failure_rate: SeedEstimate
+    selected_reward: SeedEstimate
+    selected_failure_rate: SeedEstimate
+    selected_epochs: list[int] = Field(description="Each seed's validation-selected epoch.")
+    failure_auc: SeedEstimate = Field(
+        description="Area under the per-epoch test failure curve, divided by the epochs: the "
+        "mean failure rate over training (lower: robust sooner)."
     )
-    failure_rate: float = Field(ge=0, le=1)
-    failure_rate_stderr: float = Field(ge=0)
-    mean_genetic_distance: float = Field(ge=0, description="Mean over epochs and seeds.")
+    mean_genetic_distance: float = Field(ge=0, description="Training, mean over epochs, seeds.")
+    curriculum_genetic_distance: float = Field(ge=0, description="Mean over epochs and seeds.")
+    curriculum_coverage: float | None = Field(
+        None, ge=0, le=1, description="Mean over epochs with a curriculum and seeds."
+    )
+    fallback_share: float = Field(0.0, ge=0, le=1, description="Mean over epochs and seeds.")
     env_steps: float = Field(ge=0, description="Mean env_steps_total at the last epoch.")
     stderr_over: str = Field(description="'seeds' or 'test set'.")
 

@@ -33,6 +33,8 @@ from schemas import Curriculum
 from schemas.config import RunConfig
 from schemas.results import (
     EpochRecord,
+    EvaluationResult,
+    FinalTest,
     GAStats,
     RunHandle,
     RunManifest,
@@ -80,6 +82,10 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
     torch.set_num_threads(1)
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
+    if config.validation_set_size:
+        store.write_validation_set(
+            held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
+        )
     initial_checkpoint(config, store.epoch_dir(0))
     run_id = tracking.start_run(config, store.root)
     store.write_manifest(
@@ -117,6 +123,11 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
         )
 
     previous_state = store.read_search_state(epoch - 1)
+    previous_curriculum = (
+        store.read_curriculum(epoch - 1).scenarios
+        if config.ga.seed_population and epoch > 1
+        else []
+    )
     request = CurriculumRequest(
         config,
         epoch,
@@ -125,13 +136,21 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
         previous_state,
         report,
         previous=store.epoch_dir(epoch - 1),
+        previous_curriculum=previous_curriculum,
+        stochastic_policy=SB3Policy(model, deterministic=False),
     )
-    result = make_curriculum(request)
-    pool.close()
+    try:
+        result = make_curriculum(request)
+    finally:
+        pool.close()
     if result.state is not None:
         store.write_search_state(epoch, result.state)
     curriculum = Curriculum(
-        benchmark=config.benchmark, epoch=epoch, method=config.method, genomes=result.genomes
+        benchmark=config.benchmark,
+        epoch=epoch,
+        method=config.method,
+        genomes=result.genomes,
+        realised=result.realised,
     )
     store.write_curriculum(curriculum)
     store.write_model(store.epoch_dir(epoch) / "ga_stats.json", result.stats)
@@ -156,7 +175,7 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
     stats = train_for_method(
         config,
         epoch,
-        curriculum.genomes,
+        curriculum.scenarios,
         store.read_search_state(epoch),
         store.epoch_dir(epoch - 1),
         store.epoch_dir(epoch),
@@ -173,12 +192,21 @@ def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats)
     store, config = _config(handle)
     start = time.perf_counter()
     model = load_agent(config.agent.algorithm, store.epoch_dir(epoch))
+    policy = SB3Policy(model)
     scenarios = store.read_test_set()
+    validation_scenarios = store.read_validation_set()
     pool = RolloutPool(
-        config.benchmark, min(config.rollout_envs, len(scenarios)), **env_kwargs(config)
+        config.benchmark,
+        min(config.rollout_envs, max(len(scenarios), len(validation_scenarios))),
+        **env_kwargs(config),
     )
-    results = pool.run(scenarios, SB3Policy(model))
-    pool.close()
+    try:
+        results = pool.run(scenarios, policy)
+        validation = (
+            summarize(pool.run(validation_scenarios, policy)) if validation_scenarios else None
+        )
+    finally:
+        pool.close()
     evaluation = summarize(results)
     store.write_model(store.epoch_dir(epoch) / "evaluation.json", evaluation)
     manifest = store.read_manifest()
@@ -188,16 +216,17 @@ def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats)
         ga=ga,
         train=train,
         evaluation=evaluation,
+        validation=validation,
         eval_seconds=time.perf_counter() - start,
         env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
     )
     tracking.log_epoch(handle.mlflow_run_id, record, store.curriculum_path(epoch))
     if config.render_failures and epoch % config.render_every == 0:
         failures = [(i, r) for i, r in enumerate(results) if r.failed][: config.render_failures]
-        _render_failures(handle, config, epoch, SB3Policy(model), failures)
+        _render_failures(handle, config, epoch, policy, failures)
     store.commit_epoch(record)
     logger.info(
-        "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s",
+        "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s",
         epoch,
         config.epochs,
         100 * evaluation.failure_rate,
@@ -205,6 +234,7 @@ def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats)
         evaluation.mean_reward,
         evaluation.reward_stderr,
         ", ".join(f"{k} {v}" for k, v in evaluation.outcomes.items()),
+        f" · validation {100 * validation.failure_rate:.1f}%" if validation else "",
     )
     return record
 
@@ -226,7 +256,7 @@ def _render_failures(
                 replay_genome(
                     result.genome,
                     policy,
-                    max_episode_steps=config.env.max_episode_steps,
+                    max_episode_steps=config.max_episode_steps,
                     render_to=gif,
                 )
             except Exception as error:  # rendering needs an OpenGL/SDL backend; report, go on
@@ -243,21 +273,74 @@ def _example_observations(config: RunConfig, store: RunStore, count: int = 4) ->
     return np.stack(observations).astype(np.float32)
 
 
+@task(name="final-test", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
+def final_test_task(handle: RunHandle) -> FinalTest | None:
+    """Test the final and the validation-selected policies on the final test set (once)."""
+    logger = get_run_logger()
+    store, config = _config(handle)
+    manifest = store.read_manifest()
+    if not config.final_test_set_size:
+        return None
+    selected = manifest.selected_epoch
+    if (
+        manifest.final_test is not None
+        and manifest.final_test.selected_epoch == selected
+        and (manifest.final_test.scenarios == config.final_test_set_size)
+    ):
+        return manifest.final_test
+    scenarios = held_out_scenarios(config.benchmark, config.final_test_set_size)
+    pool = RolloutPool(
+        config.benchmark, min(config.rollout_envs, len(scenarios)), **env_kwargs(config)
+    )
+    try:
+        evaluated: dict[int, EvaluationResult] = {}
+        for epoch in dict.fromkeys((manifest.last_epoch, selected)):
+            model = load_agent(config.agent.algorithm, store.epoch_dir(epoch))
+            evaluated[epoch] = summarize(pool.run(scenarios, SB3Policy(model)))
+    finally:
+        pool.close()
+    final_test = FinalTest(
+        scenarios=len(scenarios),
+        selected_epoch=selected,
+        final=evaluated[manifest.last_epoch],
+        selected=evaluated[selected],
+    )
+    manifest.final_test = final_test
+    store.write_manifest(manifest)
+    tracking.log_final_test(handle.mlflow_run_id, final_test)
+    logger.info(
+        "final test on %d scenarios: last epoch %.2f%% failures, selected epoch %d %.2f%%",
+        len(scenarios),
+        100 * final_test.final.failure_rate,
+        selected,
+        100 * final_test.selected.failure_rate,
+    )
+    return final_test
+
+
 @task(name="finalize-run", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
 def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
-    """Log the final policy (pyfunc, registered), the results table and plot; close the run."""
+    """Log the selected policy (pyfunc, registered), the results table and plot; close the run.
+
+    The selected policy is the epoch `select_epoch` picks on the validation set (the last
+    epoch without one).
+    """
     logger = get_run_logger()
     store, config = _config(handle)
     manifest = store.read_manifest()
     if register_model and manifest.registered_model is None:
-        policy = store.policy_path(manifest.last_epoch)
+        policy = store.policy_path(manifest.selected_epoch)
         manifest.registered_model = tracking.log_policy_model(
-            handle.mlflow_run_id, policy, config, _example_observations(config, store)
+            handle.mlflow_run_id,
+            policy,
+            config,
+            _example_observations(config, store),
+            manifest.selected_epoch,
         )
         store.write_manifest(manifest)
         logger.info("registered the final policy as %s", manifest.registered_model)
     tracking.log_results(handle.mlflow_run_id, manifest)
-    key = f"{config.benchmark}-{config.method}-seed{config.seed}"
+    key = f"{config.benchmark}-{config.name}-seed{config.seed}"
     create_markdown_artifact(
         key=key.lower(),
         markdown=(
@@ -277,6 +360,7 @@ def mark_failed(handle: RunHandle, status: str = "FAILED") -> None:
 __all__ = [
     "ResumeMismatch",
     "evaluate_task",
+    "final_test_task",
     "finalize_run",
     "generate_curriculum_task",
     "mark_failed",

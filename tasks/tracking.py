@@ -27,7 +27,7 @@ from mlflow.models import infer_signature
 from gc_lib.agents import ALGORITHMS
 from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
 from schemas.config import CompareConfig, RunConfig
-from schemas.results import EpochRecord, MethodResult, RunManifest
+from schemas.results import EpochRecord, FinalTest, MethodResult, RunManifest
 
 for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
     logging.getLogger(_name).setLevel(logging.WARNING)
@@ -65,10 +65,11 @@ def start_run(config: RunConfig, run_dir: Path) -> str:
     experiment_id = _experiment_id(mlflow_client, config.benchmark)
     run = mlflow_client.create_run(
         experiment_id,
-        run_name=f"{config.method}-seed{config.seed}",
+        run_name=f"{config.name}-seed{config.seed}",
         tags={
             "benchmark": config.benchmark,
             "method": config.method,
+            "label": config.name,
             "seed": str(config.seed),
             "preset": config.preset,
             "run_dir": str(run_dir.resolve()),
@@ -96,6 +97,21 @@ def log_epoch(run_id: str, record: EpochRecord, curriculum_file: Path) -> None:
     mlflow_client.log_text(
         run_id, curriculum_file.read_text(), f"curricula/epoch_{record.epoch:04d}.json"
     )
+
+
+def log_final_test(run_id: str, final_test: FinalTest) -> None:
+    """The final test set's results: ``final_test_*`` (last epoch), ``selected_test_*``."""
+    now = int(time.time() * 1000)
+    values = {
+        "final_test_failure_rate": final_test.final.failure_rate,
+        "final_test_failure_rate_stderr": final_test.final.failure_rate_stderr,
+        "final_test_mean_reward": final_test.final.mean_reward,
+        "selected_test_failure_rate": final_test.selected.failure_rate,
+        "selected_test_failure_rate_stderr": final_test.selected.failure_rate_stderr,
+        "selected_test_mean_reward": final_test.selected.mean_reward,
+        "selected_epoch": float(final_test.selected_epoch),
+    }
+    client().log_batch(run_id, metrics=[Metric(k, float(v), now, 0) for k, v in values.items()])
 
 
 def log_renders(run_id: str, epoch: int, gifs: list[Path]) -> None:
@@ -131,12 +147,12 @@ def log_comparison(
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
     run = mlflow_client.create_run(
         experiment_id,
-        run_name=f"compare-{compare.preset}-{len(compare.methods)}methods-{compare.seeds}seeds",
+        run_name=f"compare-{compare.preset}-{len(rows)}rows-{compare.seeds}seeds",
         tags={
             "kind": "comparison",
             "benchmark": compare.benchmark,
             "preset": compare.preset,
-            "methods": ",".join(compare.methods),
+            "methods": ",".join(compare.labels()),
             "runs": ",".join(run_id for row in rows for run_id in row.run_ids),
         },
     )
@@ -144,17 +160,13 @@ def log_comparison(
     mlflow_client.log_batch(
         run_id,
         params=[
-            Param("methods", ",".join(compare.methods)),
+            Param("methods", ",".join(compare.labels())),
             Param("seeds", str(compare.seeds)),
             Param("preset", compare.preset),
             Param("overrides", json.dumps(compare.overrides, sort_keys=True)),
         ],
-        metrics=[
-            Metric(f"{row.method}.{key}", getattr(row, key), int(time.time() * 1000), 0)
-            for row in rows
-            for key in ("failure_rate", "failure_rate_stderr", "reward", "reward_stderr")
-        ],
     )
+    mlflow_client.log_text(run_id, compare.model_dump_json(indent=2), "comparison/spec.json")
     mlflow_client.log_text(run_id, results_md, "comparison/results.md")
     mlflow_client.log_text(run_id, ablation_md, "comparison/ablation.md")
     mlflow_client.log_text(
@@ -171,9 +183,10 @@ def _requirements() -> list[str]:
 
 
 def log_policy_model(
-    run_id: str, policy_zip: Path, config: RunConfig, obs_example: np.ndarray
+    run_id: str, policy_zip: Path, config: RunConfig, obs_example: np.ndarray, epoch: int
 ) -> str:
-    """Log the policy as a pyfunc model and register a new version; returns its models:/ URI."""
+    """Log the policy of ``epoch`` as a pyfunc model and register a new version; returns its
+    models:/ URI."""
     model = ALGORITHMS[config.agent.algorithm].load(policy_zip, device="cpu")
     actions, _ = model.predict(obs_example, deterministic=True)
     signature = infer_signature(obs_example, np.asarray(actions, dtype=np.float32))
@@ -205,7 +218,7 @@ def log_policy_model(
         name,
         source=info.model_uri,
         run_id=run_id,
-        tags={"seed": str(config.seed), "preset": config.preset},
+        tags={"seed": str(config.seed), "preset": config.preset, "epoch": str(epoch)},
     )
     return f"models:/{name}/{version.version}"
 
