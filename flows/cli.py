@@ -452,13 +452,7 @@ def report(
     ] = None,
 ) -> None:
     """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
-    from gc_lib.comparison import (
-        ablation_markdown,
-        comparison_curves,
-        method_results,
-        results_markdown,
-    )
-    from gc_lib.reporting import epochs_markdown
+    from gc_lib.comparison_report import write_comparison
     from gc_lib.run_store import RunStore
 
     names = [x.strip() for x in labels.split(",")] if labels is not None else None
@@ -484,20 +478,12 @@ def report(
     benchmarks = {r.benchmark for r in runs}
     if len(benchmarks) > 1:
         raise _fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
-    methods = list(dict.fromkeys(r.label for r in runs))
-    rows = method_results(runs, methods)
-    benchmark = runs[0].benchmark
-    out_dir.mkdir(parents=True, exist_ok=True)
-    title = f"{benchmark}: {', '.join(methods)}"
-    comparison_curves(runs, methods, out_dir / "curves.png", title)
-    parts = [f"# {benchmark}\n", results_markdown(rows, benchmark), "## Ablation\n"]
-    parts.append(ablation_markdown(rows))
-    for run in runs:
-        parts.append(f"## {run.label}, seed {run.seed} (`{run.run_dir}`)\n")
-        parts.append(epochs_markdown(run.epochs))
-    (out_dir / "results.md").write_text("\n".join(parts))
-    out.print(results_markdown(rows, benchmark), highlight=False)
-    out.print(f"wrote {out_dir / 'results.md'} and {out_dir / 'curves.png'}", highlight=False)
+    labels = list(dict.fromkeys(r.label for r in runs))
+    title = f"{runs[0].benchmark}: {', '.join(labels)}"
+    files = write_comparison(runs, labels, out_dir, title, per_run_tables=True)
+    out.print(files.results_md, highlight=False)
+    written = [out_dir / "results.md", files.curves, *([files.tsne] if files.tsne else [])]
+    out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
 
 
 @app.command("show-config")

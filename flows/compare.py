@@ -20,12 +20,7 @@ from prefect.artifacts import create_markdown_artifact, create_table_artifact
 from prefect.cache_policies import NO_CACHE
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.comparison import (
-    ablation_markdown,
-    comparison_curves,
-    method_results,
-    results_markdown,
-)
+from gc_lib.comparison_report import write_comparison
 from gc_lib.run_store import RunDirBusy, RunStore
 from schemas.config import CompareConfig, RunConfig
 from schemas.presets import ConfigError, build_config
@@ -70,32 +65,21 @@ def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> st
 
 @task(name="tabulate-comparison", cache_policy=NO_CACHE)
 def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> ComparisonSummary:
-    rows = method_results(runs, compare.labels())
-    results_md = results_markdown(rows, compare.benchmark)
-    ablation_md = ablation_markdown(rows)
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
-    out = Path(directory)
-    curves = comparison_curves(runs, compare.labels(), out / "curves.png", title)
-    run_id = tracking.log_comparison(compare, rows, results_md, ablation_md, curves)
-    tables_md = f"# {title}\n\n{results_md}\n## Ablation\n\n{ablation_md}"
-    (out / "results.md").write_text(
-        f"{tables_md}\n![failure rate per epoch and per environment step](curves.png)\n"
-    )
+    files = write_comparison(runs, compare.labels(), Path(directory), title)
+    run_id = tracking.log_comparison(compare, files)
     create_table_artifact(
         key=f"{compare.benchmark}-comparison",
-        table=[row.model_dump(exclude={"run_ids"}) for row in rows],
+        table=[row.model_dump(exclude={"run_ids"}) for row in files.rows],
         description=f"Reward and failure rate per method ({title})",
     )
-    create_markdown_artifact(
-        key=f"{compare.benchmark}-comparison-tables",
-        markdown=tables_md,
-    )
+    create_markdown_artifact(key=f"{compare.benchmark}-comparison-tables", markdown=files.tables_md)
     get_run_logger().info("comparison logged to MLflow run %s", run_id)
     return ComparisonSummary(
         benchmark=compare.benchmark,
         preset=compare.preset,
         mlflow_run_id=run_id,
-        rows=rows,
+        rows=files.rows,
         runs=runs,
     )
 

@@ -25,9 +25,10 @@ from mlflow.exceptions import MlflowException
 from mlflow.models import infer_signature
 
 from gc_lib.agents import ALGORITHMS
+from gc_lib.comparison_report import ComparisonFiles
 from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
 from schemas.config import CompareConfig, RunConfig
-from schemas.results import EpochRecord, FinalTest, MethodResult, RunManifest
+from schemas.results import EpochRecord, FinalTest, RunManifest
 
 for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
     logging.getLogger(_name).setLevel(logging.WARNING)
@@ -135,14 +136,9 @@ def log_results(run_id: str, manifest: RunManifest) -> None:
         mlflow_client.log_artifact(run_id, str(plot), artifact_path="results")
 
 
-def log_comparison(
-    compare: CompareConfig,
-    rows: list[MethodResult],
-    results_md: str,
-    ablation_md: str,
-    curves: Path,
-) -> str:
-    """A run of kind ``comparison`` in the benchmark's experiment, with tables and curves."""
+def log_comparison(compare: CompareConfig, files: ComparisonFiles) -> str:
+    """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures."""
+    rows = files.rows
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
     run = mlflow_client.create_run(
@@ -167,12 +163,14 @@ def log_comparison(
         ],
     )
     mlflow_client.log_text(run_id, compare.model_dump_json(indent=2), "comparison/spec.json")
-    mlflow_client.log_text(run_id, results_md, "comparison/results.md")
-    mlflow_client.log_text(run_id, ablation_md, "comparison/ablation.md")
+    mlflow_client.log_text(run_id, files.results_md, "comparison/results.md")
+    mlflow_client.log_text(run_id, files.ablation_md, "comparison/ablation.md")
     mlflow_client.log_text(
         run_id, json.dumps([r.model_dump() for r in rows], indent=2), "comparison/rows.json"
     )
-    mlflow_client.log_artifact(run_id, str(curves), artifact_path="comparison")
+    for figure in (files.curves, files.tsne):
+        if figure is not None:
+            mlflow_client.log_artifact(run_id, str(figure), artifact_path="comparison")
     mlflow_client.set_terminated(run_id)
     return run_id
 

@@ -45,6 +45,12 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["replay", "ok.json", "--checkpoint", "x.zip"], "checkpoint: x.zip does not exist"),
         (["evaluate", "--checkpoint", "x.zip", "--benchmark", "pong"], "benchmark: unknown"),
         (["resume", "nowhere"], "run_dir: no manifest.json in nowhere"),
+        (["train", "--set", "adversary.steps_ratio=Infinity"], "adversary.steps_ratio: Input"),
+        (["compare", "--spec", "none.toml"], "spec: none.toml does not exist"),
+        (["compare", "--spec", "bad.json"], "spec: bad.json is not valid TOML"),
+        (["compare", "--spec", "spec.toml"], "gc-x: ga.random_share: Input should be less than 1"),
+        (["compare", "--spec", "spec.toml", "--seeds", "0"], "seeds: Input should be greater"),
+        (["compare", "--methods", "gc,gc"], "row labels must be distinct"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message) -> None:
@@ -54,6 +60,10 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message
     )
     (tmp_path / "other.json").write_text('{"benchmark": "pong", "seed": 1, "genes": []}')
     Genome(benchmark="lunar-lander", seed=1).save(tmp_path / "ok.json")
+    (tmp_path / "spec.toml").write_text(
+        'preset = "smoke"\nmethods = ["base"]\n[[variants]]\nlabel = "gc-x"\nmethod = "gc"\n'
+        'overrides = { "ga.random_share" = 1.0 }\n'
+    )
     before = set(tmp_path.iterdir())
     result = _cli(*args, cwd=tmp_path)
     assert result.returncode == 2, result.stderr
@@ -126,7 +136,8 @@ def test_replay_a_curriculum_genome_records_and_renders(trained_run) -> None:
     assert outcome == [line for line in again.stdout.splitlines() if "outcome" in line]
     curriculum_without_index = _cli("replay", str(curriculum), "--checkpoint", "run", cwd=root)
     assert curriculum_without_index.returncode == 2
-    assert "pick one with --index 0..7" in curriculum_without_index.stderr
+    size = len(json.loads(curriculum.read_text())["genomes"])
+    assert f"pick one with --index 0..{size - 1}" in curriculum_without_index.stderr
 
 
 def test_benchmark_is_read_from_a_registered_model_name() -> None:
@@ -145,8 +156,9 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     assert result.returncode == 0, result.stderr
     text = (root / "report" / "results.md").read_text()
     final = summary.final
-    assert f"| gc | {final.mean_reward:.2f} ± {final.reward_stderr:.2f} |" in text
-    assert (root / "report" / "curves.png").stat().st_size > 1000
+    assert f"| gc | 1 | {final.mean_reward:.2f} ± {final.reward_stderr:.2f} |" in text
+    for figure in ("curves.png", "tsne.png"):
+        assert (root / "report" / figure).stat().st_size > 1000
     missing = _cli("report", "nowhere", "--out", "report2", cwd=root)
     assert missing.returncode == 2 and "no manifest.json in nowhere" in missing.stderr
     assert not (root / "report2").exists()
@@ -160,5 +172,5 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     named = _cli("report", "run", "run", "--labels", "gc,gc-again", "--out", "report3", cwd=root)
     assert named.returncode == 0, named.stderr
     text = (root / "report3" / "results.md").read_text()
-    row = f"{final.mean_reward:.2f} ± {final.reward_stderr:.2f} |"
+    row = f"1 | {final.mean_reward:.2f} ± {final.reward_stderr:.2f} |"
     assert f"| gc | {row}" in text and f"| gc-again | {row}" in text

@@ -9,37 +9,49 @@ from mlflow import MlflowClient
 from flows.compare import compare_methods
 from gc_lib.methods import METHODS
 from gc_lib.run_store import RunStore
-from schemas.config import CompareConfig
+from schemas.config import CompareConfig, Variant
 from tasks.tracking import tracking_uri
 
 
 def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> None:
     methods = list(METHODS)
+    variant = Variant(
+        label="gc-generation", method="gc", overrides={"ga.consumption": "generation"}
+    )
     spec = CompareConfig(
         benchmark="lunar-lander",
         methods=methods,
+        variants=[variant],
         seeds=1,
         preset="smoke",
         overrides={"epochs": 1},
     )
     directory = mlflow_store / "cmp"
     summary = compare_methods(spec, str(directory))
-    assert [row.method for row in summary.rows] == methods
+    assert [row.label for row in summary.rows] == [*methods, "gc-generation"]
     client = MlflowClient(tracking_uri())
     for row in summary.rows:
         run = client.get_run(row.run_ids[0])
-        assert run.data.tags["method"] == row.method
+        assert run.data.tags["method"] == row.method and run.data.tags["label"] == row.label
         final = run.data.metrics
-        assert final["failure_rate"] == row.failure_rate  # single seed: the run's own value
-        assert row.stderr_over == "test set"
+        # single seed: the run's own values, on its final test set
+        assert row.failure_rate.per_seed == [final["final_test_failure_rate"]]
+        assert row.selected_failure_rate.mean == final["selected_test_failure_rate"]
+        assert row.failure_auc.mean == final["failure_rate"]  # one epoch: AUC = its rate
+        assert row.stderr_over == "test set" and row.test_scenarios == 8
+    generation = RunStore(directory / "gc-generation-seed0").read_manifest()
+    assert generation.config.ga.consumption == "generation"
+    assert generation.epochs[0].ga.curriculum_size == 8  # M_train, not sized
     poet_epoch = directory / "poet-seed0" / "epochs" / "0001"
     assert (poet_epoch / "poet_0.zip").exists() and (poet_epoch / "policy.zip").exists()
     assert RunStore(directory / "spdl-seed0").read_search_state(1)["distribution"]["mean"]
-    by_method = {row.method: row for row in summary.rows}
+    by_method = {row.label: row for row in summary.rows}
     rarl = RunStore(directory / "rarl-seed0").read_manifest().epochs[0]
     assert rarl.train.adversary_steps == rarl.train.steps
     assert rarl.env_steps_total == rarl.train.steps + rarl.train.adversary_steps
     assert by_method["single-run"].mean_genetic_distance == 0.0
+    assert by_method["single-run"].curriculum_coverage == 1.0
+    assert by_method["base"].curriculum_coverage is None
     single = RunStore(directory / "single-run-seed0").read_curriculum(1)
     assert len(single.genomes) == 1
     base = RunStore(directory / "base-seed0").read_manifest().epochs[0]
@@ -49,15 +61,22 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     assert comparison.data.tags["kind"] == "comparison"
     artifacts = {a.path for a in client.list_artifacts(summary.mlflow_run_id, "comparison")}
     assert artifacts == {
+        "comparison/spec.json",
         "comparison/results.md",
         "comparison/ablation.md",
         "comparison/rows.json",
         "comparison/curves.png",
+        "comparison/tsne.png",
     }
+    logged_spec = client.download_artifacts(
+        summary.mlflow_run_id, "comparison/spec.json", str(mlflow_store)
+    )
+    assert CompareConfig.model_validate_json(Path(logged_spec).read_text()) == spec
     table = (directory / "results.md").read_text()
-    assert all(f"| {m} |" in table for m in methods)
-    assert "](curves.png)" in table
-    assert (directory / "curves.png").read_bytes().startswith(b"\x89PNG")
+    assert all(f"| {m} |" in table for m in [*methods, "gc-generation"])
+    assert "](curves.png)" in table and "](tsne.png)" in table
+    for figure in ("curves.png", "tsne.png"):
+        assert (directory / figure).read_bytes().startswith(b"\x89PNG")
 
     again = compare_methods(spec, str(directory))  # resume: nothing is retrained
     assert [r.mlflow_run_id for r in again.runs] == [r.mlflow_run_id for r in summary.runs]

@@ -14,6 +14,7 @@ from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.agents import load_agent
 from gc_lib.benchmarks import make_env
 from gc_lib.run_store import RunStore
+from gc_lib.seeding import VALIDATION_SEED_BASE
 from schemas import Curriculum
 from schemas.presets import build_config
 from tasks.stages import ResumeMismatch
@@ -28,7 +29,12 @@ EPOCH_METRICS = (
     "ga_iterations",
     "ga_episodes",
     "mean_genome_length",
+    "mean_realised_length",
+    "fallback_share",
     "mean_genetic_distance",
+    "curriculum_coverage",
+    "validation_failure_rate",
+    "validation_mean_reward",
     "env_steps_total",
     "ga_seconds",
     "train_seconds",
@@ -57,10 +63,22 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     for key in EPOCH_METRICS:
         history = _history(client, run.info.run_id, key)
         assert [step for step, _ in history] == [1, 2], key
+    store = RunStore(summary.run_dir)
     for record in manifest.epochs:
         logged = dict(_history(client, run.info.run_id, "failure_rate"))
         assert logged[record.epoch] == record.evaluation.failure_rate
-        assert record.ga.curriculum_size == config.ga.curriculum_size  # the untrained agent fails
+        coverage = dict(_history(client, run.info.run_id, "curriculum_coverage"))
+        assert coverage[record.epoch] == record.train.curriculum_coverage > 0
+        curriculum = store.read_curriculum(record.epoch)
+        # sized: the curriculum is as long as the epoch's expected episodes, at most M_train
+        assert record.ga.curriculum_size == len(curriculum.genomes) == len(curriculum.realised)
+        assert record.ga.curriculum_size == record.ga.extra["curriculum_target"]
+        assert 1 <= record.ga.curriculum_size <= config.ga.curriculum_size
+        assert record.validation is not None and record.validation.episodes == 4
+    validation = store.read_validation_set()
+    test_set = store.read_test_set()
+    assert [g.seed for g in validation] == [VALIDATION_SEED_BASE + i for i in range(4)]
+    assert not {g.seed for g in validation} & {g.seed for g in test_set}
     steps = [v for _, v in _history(client, run.info.run_id, "env_steps_total")]
     assert steps[1] > steps[0] > config.steps_per_epoch
 
@@ -71,11 +89,19 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     )
     logged_curriculum = Curriculum.load(local)
     assert logged_curriculum == RunStore(summary.run_dir).read_curriculum(2)
-    assert len(logged_curriculum.genomes) == config.ga.curriculum_size
+    assert all(len(g.genes) == 17 for g in logged_curriculum.realised)
     renders = [a.path for a in client.list_artifacts(run.info.run_id, "renders/epoch_0002")]
     assert len(renders) == 1 and renders[0].endswith(".gif")  # one failing test scenario
     results = {a.path for a in client.list_artifacts(run.info.run_id, "results")}
     assert results == {"results/epochs.md", "results/epochs.csv", "results/training_curve.png"}
+
+    final_test = manifest.final_test
+    assert final_test is not None and final_test.scenarios == config.final_test_set_size == 8
+    assert final_test.selected_epoch == manifest.selected_epoch
+    metrics = run.data.metrics
+    assert metrics["final_test_failure_rate"] == final_test.final.failure_rate
+    assert metrics["selected_test_failure_rate"] == final_test.selected.failure_rate
+    assert metrics["selected_epoch"] == final_test.selected_epoch
 
     assert summary.model_uri == "models:/gcurriculum-lunar-lander-gc/1"
     mlflow.set_tracking_uri(tracking_uri())
@@ -83,10 +109,12 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     obs = np.random.default_rng(0).uniform(-1, 1, size=(5, 8)).astype(np.float32)
     actions = model.predict(obs)
     assert actions.shape == (5, 2) and np.all(np.abs(actions) <= 1)
-    sb3 = load_agent("sac", RunStore(summary.run_dir).epoch_dir(2))
+    # the registered policy is the validation-selected epoch's
+    sb3 = load_agent("sac", store.epoch_dir(final_test.selected_epoch))
     assert np.allclose(actions, sb3.predict(obs, deterministic=True)[0], atol=1e-6)
     version = client.get_model_version("gcurriculum-lunar-lander-gc", "1")
     assert version.run_id == run.info.run_id
+    assert version.tags["epoch"] == str(final_test.selected_epoch)
 
 
 def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_store: Path) -> None:

@@ -14,7 +14,7 @@ from schemas import Genome
 
 def _result(failed: bool, reward: float, outcome: str, length: int = 10) -> EpisodeResult:
     genome = Genome(benchmark="lunar-lander", seed=0)
-    return EpisodeResult(genome, failed, outcome, reward, length, genes_used=0)
+    return EpisodeResult(genome, failed, outcome, reward, length, genes_used=0, realised=genome)
 
 
 def test_summary_values_are_exact() -> None:

@@ -1,5 +1,5 @@
 """Training carries the agent, optimiser state and replay buffer across epochs; the training
-environment serves the curriculum in generation order."""
+environment plays the curriculum as the consumption rule says, and measures what it played."""
 
 from __future__ import annotations
 
@@ -10,10 +10,12 @@ import pytest
 
 from gc_lib.agents import load_agent
 from gc_lib.benchmarks import make_env
+from gc_lib.curriculum_generation import CurriculumRequest
 from gc_lib.genetic_distance import genetic_distance
-from gc_lib.methods import training_schedule
+from gc_lib.methods import make_curriculum, training_schedule
+from gc_lib.rollout import RolloutPool
 from gc_lib.scenarios import ScenarioSampler
-from gc_lib.schedules import CurriculumSchedule, RandomSchedule, ScheduledScenarios
+from gc_lib.schedules import CurriculumSchedule, MixedSchedule, RandomSchedule, ScheduledScenarios
 from gc_lib.training import initial_checkpoint, train_epoch
 from schemas import Genome
 from schemas.config import RunConfig
@@ -28,32 +30,133 @@ def test_scheduled_env_serves_curriculum_in_order_and_cycles() -> None:
     served = []
     for _ in range(7):
         env.reset(seed=123)  # a seed from the RL library must not change the scenario
+        env.step(np.zeros(2, dtype=np.float32))
         served.append(env.unwrapped.genome)
     assert served == [curriculum[i % 3] for i in range(7)]
     distances = [genetic_distance(a, b) for a, b in itertools.pairwise(served)]
-    assert env.mean_genetic_distance == pytest.approx(np.mean(distances))
+    assert env.mean_genetic_distance == pytest.approx(np.mean(distances)) == 17.0
+    assert env.coverage == 1.0 and env.played == 7
 
 
-def test_training_order_generation_keeps_order_and_shuffled_permutes_per_epoch() -> None:
+def test_a_reset_without_a_step_is_not_played() -> None:
+    """SB3 resets right after an epoch's last step: that scenario is not counted as played."""
+    sampler = ScenarioSampler("lunar-lander")
+    curriculum = [sampler.random(np.random.default_rng(0)) for _ in range(4)]
+    schedule = CurriculumSchedule(curriculum)
+    env = ScheduledScenarios(make_env("lunar-lander"), schedule)
+    env.reset()
+    env.step(np.zeros(2, dtype=np.float32))
+    env.reset()
+    assert schedule.played == {0} and env.coverage == 0.25 and env.played == 1
+    assert env.mean_genetic_distance == 0.0
+
+
+def test_genetic_distance_in_training_is_between_realised_scenarios() -> None:
+    """An empty genome, its realised form and that form with two genes it never draws, played
+    one after the other: the same scenario three times, distance 0."""
+    empty = Genome(benchmark="lunar-lander", seed=5)  # every draw from the seed's stream
+    realised = ScenarioSampler("lunar-lander").genome(5)  # 17 genes: one per draw
+    longer = realised.with_genes((*realised.genes, 0.5, 0.25))
+    schedule = CurriculumSchedule([empty, realised, longer])
+    env = ScheduledScenarios(make_env("lunar-lander"), schedule)
+    for _ in range(3):
+        env.reset()
+        env.step(np.zeros(2, dtype=np.float32))
+    assert genetic_distance(empty, realised) == 17  # the raw genes differ everywhere
+    assert genetic_distance(realised, longer) == 2
+    assert env.mean_genetic_distance == 0.0
+
+
+def _curriculum(n: int) -> list[Genome]:
     sampler = ScenarioSampler("lunar-lander")
     rng = np.random.default_rng(0)
-    curriculum = [sampler.random(rng) for _ in range(20)]
+    return [sampler.random(rng) for _ in range(n)]
+
+
+def test_consumption_generation_keeps_order_shuffled_and_sized_permute_per_epoch() -> None:
+    curriculum = _curriculum(20)
     config = build_config("lunar-lander", "smoke", method="gc", seed=3)
 
-    def played(cfg: RunConfig, epoch: int) -> list[Genome]:
+    def played(consumption: str, epoch: int) -> list[Genome]:
+        cfg = config.model_copy(
+            update={"ga": config.ga.model_copy(update={"consumption": consumption})}
+        )
         schedule = training_schedule(cfg, epoch, curriculum)
         return [schedule.next() for _ in range(20)]
 
-    assert played(config, 1) == curriculum
-    shuffled = config.model_copy(
-        update={"ga": config.ga.model_copy(update={"training_order": "shuffled"})}
-    )
-    first = played(shuffled, 1)
+    assert played("generation", 1) == curriculum
+    first = played("shuffled", 1)
     assert first != curriculum and sorted(g.seed for g in first) == sorted(
         g.seed for g in curriculum
     )
-    assert played(shuffled, 1) == first  # seeded by (run seed, epoch): a resume replays it
-    assert played(shuffled, 2) != first
+    assert played("shuffled", 1) == first  # seeded by (run seed, epoch): a resume replays it
+    assert played("shuffled", 2) != first
+    assert played("sized", 1) == first  # sized plays its (smaller) curriculum in a seeded order
+
+
+def _timeout_config(consumption: str, **overrides: object) -> RunConfig:
+    """Every episode ends at its 5-step budget (the lander cannot land or crash that fast), so
+    an epoch of 40 steps plays exactly 8 episodes."""
+    config = build_config(
+        "lunar-lander",
+        "smoke",
+        overrides={
+            "steps_per_epoch": 40,
+            "env.max_episode_steps": 5,
+            "ga.consumption": consumption,
+            **overrides,
+        },
+    )
+    return config
+
+
+@pytest.mark.parametrize(
+    ("consumption", "expected"), [("generation", list(range(8))), ("shuffled", None)]
+)
+def test_generation_and_shuffled_play_the_first_episodes_worth(
+    tmp_path, consumption: str, expected: list[int] | None
+) -> None:
+    config = _timeout_config(consumption)
+    curriculum = _curriculum(20)
+    schedule = training_schedule(config, 1, curriculum)
+    initial_checkpoint(config, tmp_path / "0")
+    stats = train_epoch(config, 1, schedule, tmp_path / "0", tmp_path / "1")
+    assert stats.episodes == 8 and stats.curriculum_coverage == 8 / 20
+    assert isinstance(schedule, CurriculumSchedule)
+    order = expected if expected is not None else schedule.order[:8]
+    assert schedule.played == set(order)
+    if expected is None:
+        assert schedule.order != list(range(20))
+
+
+def test_sized_curriculum_is_played_whole(tmp_path, engines_off) -> None:
+    """The GA sizes the curriculum to the epoch's expected episodes: 40 steps / 5 per episode."""
+    config = _timeout_config("sized")
+    result = make_curriculum(
+        CurriculumRequest(
+            config, 1, engines_off, RolloutPool("lunar-lander", 8, max_episode_steps=5)
+        )
+    )
+    assert len(result.genomes) == 8 and result.stats.extra["curriculum_target"] == 8.0
+    schedule = training_schedule(config, 1, result.realised)
+    initial_checkpoint(config, tmp_path / "0")
+    stats = train_epoch(config, 1, schedule, tmp_path / "0", tmp_path / "1")
+    assert stats.episodes == 8 and stats.curriculum_coverage == 1.0
+
+
+def test_random_share_mixes_fresh_scenarios_into_training(tmp_path) -> None:
+    config = _timeout_config("generation", **{"ga.random_share": 0.5, "steps_per_epoch": 200})
+    curriculum = _curriculum(100)
+    schedule = training_schedule(config, 1, curriculum)
+    assert isinstance(schedule, MixedSchedule)
+    initial_checkpoint(config, tmp_path / "0")
+    stats = train_epoch(config, 1, schedule, tmp_path / "0", tmp_path / "1")
+    assert stats.episodes == 40
+    from_curriculum = 40 - stats.random_episodes
+    assert 10 <= stats.random_episodes <= 30  # Binomial(40, 0.5): outside is p < 0.002
+    # generation order: the curriculum episodes played exactly its first scenarios
+    assert schedule.curriculum.played == set(range(from_curriculum))
+    assert stats.curriculum_coverage == from_curriculum / 100
 
 
 def test_random_schedule_draws_fresh_scenarios() -> None:

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
-import pytest
+import inspect
 
-from schemas.config import RunConfig
+import pytest
+from pydantic import ValidationError
+
+from flows.compare import run_configs
+from schemas.benchmark import EPISODE_BUDGETS
+from schemas.config import CompareConfig, RunConfig, Variant
 from schemas.presets import PRESET_NAMES, PRESETS, ConfigError, build_config
 
 
@@ -37,6 +42,15 @@ def test_paper_preset_matches_the_paper() -> None:
         ({"ga.crossover_rate": 0.5}, "ga.crossover_rate: Extra inputs are not permitted"),
         ({"epochs": "many"}, "epochs: Input should be a valid integer"),
         ({"ga.population_size.x": 1}, "ga.population_size.x: 'population_size' is not a section"),
+        ({"ga.random_share": 1.0}, "ga.random_share: Input should be less than 1"),
+        ({"ga.consumption": "all"}, "ga.consumption: Input should be 'generation', 'shuffled'"),
+        (
+            {"adversary.steps_ratio": float("inf")},
+            "adversary.steps_ratio: Input should be a finite",
+        ),
+        ({"agent.learning_rate": float("nan")}, "agent.learning_rate: Input should be a finite"),
+        ({"baselines.spdl_kl_bound": float("-inf")}, "baselines.spdl_kl_bound: Input should be"),
+        ({"label": "GC Sized"}, "label: String should match pattern"),
     ],
 )
 def test_bad_override_names_the_field(overrides: dict, message: str) -> None:
@@ -64,3 +78,63 @@ def test_overrides_apply_and_flatten_to_params() -> None:
     assert params["agent.net_arch"] == "[8]"
     assert params["env.max_episode_steps"] == "120"
     assert RunConfig.model_validate_json(config.model_dump_json()) == config
+
+
+@pytest.mark.parametrize("benchmark", sorted(PRESETS))
+def test_demo_and_paper_presets_use_the_documented_episode_budget(benchmark: str) -> None:
+    """2000 steps for the hardcore BipedalWalkers (the stock time limit), 1000 for the others:
+    the same number in the schema, the environment class's default and the failure text."""
+    from gc_lib.benchmarks import get_benchmark
+
+    budget = EPISODE_BUDGETS[benchmark]
+    assert budget == (2000 if benchmark.startswith("bipedal-walker") else 1000)
+    spec = get_benchmark(benchmark)
+    assert inspect.signature(spec.env_class).parameters["max_episode_steps"].default == budget
+    assert spec.make().max_episode_steps == budget
+    if benchmark != "bipedal-walker-system":  # its text says "as bipedal-walker-hardcore"
+        assert f"({budget} steps)" in spec.failure_definition
+    for preset in ("demo", "paper"):
+        assert build_config(benchmark, preset).env.max_episode_steps == budget
+    assert build_config(benchmark, "smoke").env.max_episode_steps < budget  # tests: shorter
+    explicit = build_config(benchmark, "demo", overrides={"env.max_episode_steps": 50})
+    assert explicit.env.max_episode_steps == 50
+
+
+def test_comparison_rows_from_methods_and_variants() -> None:
+    spec = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base"],
+        seeds=2,
+        variants=[
+            Variant(
+                label="gc-generation",
+                method="gc",
+                seeds=3,
+                overrides={"ga.consumption": "generation"},
+            )
+        ],
+        preset="smoke",
+        overrides={"epochs": 1},
+    )
+    configs = run_configs(spec)
+    assert [(c.name, c.seed) for c in configs] == [
+        ("base", 0),
+        ("gc-generation", 0),
+        ("base", 1),
+        ("gc-generation", 1),
+        ("gc-generation", 2),
+    ]
+    assert configs[1].label == "gc-generation" and configs[0].label is None
+    assert configs[1].ga.consumption == "generation" and configs[0].ga.consumption == "sized"
+    assert all(c.epochs == 1 for c in configs)
+    with pytest.raises(ValidationError, match="row labels must be distinct"):
+        CompareConfig(
+            benchmark="lunar-lander", methods=["gc"], variants=[Variant(label="gc", method="base")]
+        )
+    with pytest.raises(ValidationError, match="at least one method or variant"):
+        CompareConfig(benchmark="lunar-lander")
+    bad = spec.model_copy(
+        update={"variants": [Variant(label="x", method="gc", overrides={"ga.mutation_prob": 2})]}
+    )
+    with pytest.raises(ConfigError, match=r"^x: ga.mutation_prob: Input should be less than"):
+        run_configs(bad)

@@ -75,3 +75,20 @@ def test_curriculum_rejects_genome_of_other_benchmark_naming_it() -> None:
             {"benchmark": "lunar-lander", "epoch": 1, "method": "gc", "genomes": [{"seed": 1}]}
         )
     assert info.value.errors()[0]["loc"] == ("genomes", 0, "benchmark")
+
+
+def test_curriculum_realised_scenarios_are_one_per_genome() -> None:
+    a = Genome(benchmark="lunar-lander", seed=1, genes=(0.5,))
+    b = Genome(benchmark="lunar-lander", seed=2)
+    realised_a = a.with_genes((0.5, 0.25))
+    curriculum = Curriculum(
+        benchmark="lunar-lander", epoch=1, method="gc", genomes=[a, b], realised=[realised_a, b]
+    )
+    assert curriculum.scenarios == [realised_a, b]
+    assert Curriculum(benchmark="lunar-lander", epoch=1, method="gc", genomes=[a]).scenarios == [a]
+    with pytest.raises(ValidationError, match="1 realised scenarios for 2 genomes"):
+        Curriculum(
+            benchmark="lunar-lander", epoch=1, method="gc", genomes=[a, b], realised=[realised_a]
+        )
+    with pytest.raises(ValidationError, match="realised scenario 1 is not of genome 1"):
+        Curriculum(benchmark="lunar-lander", epoch=1, method="gc", genomes=[a, b], realised=[a, a])
