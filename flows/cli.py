@@ -7,8 +7,11 @@ and exits with code 2, with nothing written to MLflow or the run directory.
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -111,16 +114,38 @@ def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
         RunStore(run_dir).check_free()  # fail fast, before Prefect starts
     except RunDirBusy as error:
         raise _fail(f"run_dir: {error}") from None
-    try:
+    with _interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
         summary = genetic_curriculum(config, run_dir, register)
-    except KeyboardInterrupt:
-        err.print(
-            f"interrupted: the committed epochs are kept in {run_dir}; continue with "
-            f"`gcurriculum resume {run_dir}`",
-            highlight=False,
-        )
-        raise typer.Exit(code=130) from None
     _print_summary(summary)
+
+
+class Terminated(Exception):
+    """SIGTERM arrived (``docker stop``, a scheduler, ``kill``)."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+@contextmanager
+def _interruptible(kept: str, again: str) -> Iterator[None]:
+    """Ctrl-C (exit 130) or SIGTERM (exit 143): say what is kept and how to continue.
+
+    Prefect's flow engine handles SIGTERM itself (the flow marks its MLflow run KILLED), then
+    re-sends it to the handler it found, this one.
+    """
+    from prefect.exceptions import TerminationSignal
+
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    except (KeyboardInterrupt, TerminationSignal, Terminated) as error:
+        code = 130 if isinstance(error, KeyboardInterrupt) else 143
+        what = "interrupted" if code == 130 else "terminated"
+        err.print(f"{what}: {kept}; continue with `gcurriculum {again}`", highlight=False)
+        raise typer.Exit(code=code) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 @app.command()
@@ -223,7 +248,12 @@ def compare(
         f"comparing {len(configs)} runs: {', '.join(spec.labels())}, {spec.preset} preset",
         highlight=False,
     )
-    summary = compare_methods(spec, str(directory) if directory else None)
+    from flows.compare import default_compare_dir
+
+    where = str(directory) if directory else default_compare_dir(spec)
+    again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
+    with _interruptible(f"finished runs and committed epochs are kept in {where}", again):
+        summary = compare_methods(spec, where)
     from gc_lib.comparison import ablation_markdown, results_markdown
 
     out.print(results_markdown(summary.rows, summary.benchmark), highlight=False)

@@ -12,6 +12,7 @@ from datetime import datetime
 from pathlib import Path
 
 from prefect import flow
+from prefect.exceptions import TerminationSignal
 
 from gc_lib.run_store import RunStore
 from schemas.config import RunConfig
@@ -48,12 +49,12 @@ def genetic_curriculum(
         handle = prepare_run(config, run_dir)
         try:
             for epoch in range(handle.next_epoch, config.epochs + 1):
-                ga = generate_curriculum_task(handle, epoch)
-                train = train_task(handle, epoch)
-                evaluate_task(handle, epoch, ga, train)
+                generate_curriculum_task(handle, epoch)
+                train_task(handle, epoch)
+                evaluate_task(handle, epoch)
             final_test_task(handle)
             return finalize_run(handle, register_model)
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, TerminationSignal):  # Ctrl-C, or SIGTERM (docker stop...)
             mark_failed(handle, status="KILLED")
             raise
         except Exception:

@@ -3,13 +3,12 @@
 A checkpoint is a directory holding ``policy.zip`` (networks AND optimiser states: SB3 saves
 both) and ``policy.buffer.pkl`` (SB3 leaves the buffer out of ``model.save``; off-policy
 training must get it back to continue); adversarial methods add ``adversary.zip`` and
-``adversary.buffer.pkl``. Both files are written under a temporary name and
-renamed into place, so a checkpoint directory never holds a half-written file.
+``adversary.buffer.pkl``. Both files are written durably under a temporary name and renamed
+into place (`gc_lib.durable`), so a checkpoint directory never holds a half-written file.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
+from gc_lib.durable import replacing
 from schemas.config import AgentConfig
 
 POLICY = "policy"
@@ -70,14 +70,11 @@ def save_checkpoint(
     model: OffPolicyAlgorithm, directory: Path, *, with_buffer: bool, name: str = POLICY
 ) -> None:
     """Write ``name``.zip (and ``name``.buffer.pkl) into ``directory`` atomically."""
-    directory.mkdir(parents=True, exist_ok=True)
-    tmp_policy = directory / f"{name}.zip.tmp"
-    model.save(tmp_policy)
-    os.replace(tmp_policy, directory / f"{name}.zip")
+    with replacing(directory / f"{name}.zip") as tmp:
+        model.save(tmp)
     if with_buffer:
-        tmp_buffer = directory / f"{name}{BUFFER_SUFFIX}.tmp"
-        model.save_replay_buffer(tmp_buffer)
-        os.replace(tmp_buffer, directory / f"{name}{BUFFER_SUFFIX}")
+        with replacing(directory / f"{name}{BUFFER_SUFFIX}") as tmp:
+            model.save_replay_buffer(tmp)
 
 
 def load_agent(

@@ -8,20 +8,21 @@ Layout::
       validation_set.json    the held-out validation scenarios (selects the deployed epoch)
       epochs/0000/           the untrained agent (policy.zip, policy.buffer.pkl)
       epochs/0001/           curriculum.json, ga_stats.json, policy.zip, policy.buffer.pkl,
-                             train_stats.json, evaluation.json (and search_state.json for
-                             methods with state across epochs: SPDL, FPO, POET)
+                             train_stats.json (and search_state.json for methods with state
+                             across epochs: SPDL, FPO, POET); the evaluation goes into the
+                             manifest's epoch record, built from these stats
       ...
 
 An epoch counts only once the manifest lists it; everything after the last committed epoch is
-redone on resume, starting from that epoch's checkpoint. Only the newest committed epoch keeps
-its replay buffers (the ones resume needs); older ones are pruned.
+redone on resume, starting from that epoch's checkpoint. The newest two committed epochs keep
+their replay buffers (resume needs the newest; ``resume --from-epoch`` can fall back to the one
+before it); older ones are pruned. Every file is replaced durably (`gc_lib.durable`).
 """
 
 from __future__ import annotations
 
 import fcntl
 import json
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,21 +30,29 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from gc_lib.agents import BUFFER_SUFFIX, POLICY_FILE
+from gc_lib.agents import BUFFER_SUFFIX, POLICY, POLICY_FILE
+from gc_lib.durable import write_atomic
 from schemas import Curriculum, Genome
-from schemas.results import EpochRecord, RunManifest, RunSummary
+from schemas.results import (
+    EpochRecord,
+    EvaluationResult,
+    GAStats,
+    RunManifest,
+    RunSummary,
+    TrainStats,
+)
+
+KEPT_BUFFERS = 2
+"""Committed epochs whose replay buffers are kept: the newest (resume) and the one before it
+(``gcurriculum resume --from-epoch``, when the newest checkpoint is damaged)."""
 
 
 class RunDirBusy(RuntimeError):
     """Another process is training in this run directory."""
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+class RollbackError(ValueError):
+    """A rollback asked for an epoch that cannot be continued from."""
 
 
 def write_genomes(path: Path, genomes: list[Genome]) -> None:
@@ -167,8 +176,45 @@ class RunStore:
             final_test=manifest.final_test,
         )
 
+    def ga_stats_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "ga_stats.json"
+
+    def train_stats_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "train_stats.json"
+
+    def write_ga_stats(self, epoch: int, stats: GAStats) -> None:
+        self.write_model(self.ga_stats_path(epoch), stats)
+
+    def write_train_stats(self, epoch: int, stats: TrainStats) -> None:
+        self.write_model(self.train_stats_path(epoch), stats)
+
+    def commit_evaluation(
+        self,
+        epoch: int,
+        evaluation: EvaluationResult,
+        validation: EvaluationResult | None,
+        eval_seconds: float,
+    ) -> EpochRecord:
+        """Commit ``epoch`` from its evaluation and the search and training stats on disk."""
+        ga = GAStats.model_validate_json(self.ga_stats_path(epoch).read_text())
+        train = TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
+        manifest = self.read_manifest()
+        previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0
+        record = EpochRecord(
+            epoch=epoch,
+            ga=ga,
+            train=train,
+            evaluation=evaluation,
+            validation=validation,
+            eval_seconds=eval_seconds,
+            env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
+        )
+        self.commit_epoch(record)
+        return record
+
     def commit_epoch(self, record: EpochRecord) -> RunManifest:
-        """Append ``record`` to the manifest, then prune replay buffers older than it."""
+        """Append ``record`` to the manifest, then prune the replay buffers of all but the
+        newest `KEPT_BUFFERS` committed epochs (what resume and a rollback need)."""
         manifest = self.read_manifest()
         if record.epoch != manifest.last_epoch + 1:
             raise ValueError(
@@ -176,7 +222,34 @@ class RunStore:
             )
         manifest.epochs.append(record)
         self.write_manifest(manifest)
-        for epoch in range(record.epoch):
+        for epoch in range(record.epoch + 1 - KEPT_BUFFERS):
             for buffer in self.epoch_dir(epoch).glob(f"*{BUFFER_SUFFIX}"):
                 buffer.unlink()
+        return manifest
+
+    def has_buffers(self, epoch: int) -> bool:
+        """Whether ``epoch``'s checkpoint can be trained on (its replay buffer is kept)."""
+        return (self.epoch_dir(epoch) / f"{POLICY}{BUFFER_SUFFIX}").exists()
+
+    def rollback(self, epoch: int) -> RunManifest:
+        """Forget the epochs after ``epoch`` so that training continues from its checkpoint.
+
+        Raises `RollbackError` (naming what is possible) when ``epoch`` is not committed or its
+        replay buffer was pruned.
+        """
+        manifest = self.read_manifest()
+        committed = [0, *(r.epoch for r in manifest.epochs)]
+        reachable = [e for e in committed if self.has_buffers(e)]
+        if epoch not in committed:
+            raise RollbackError(f"from_epoch: epoch {epoch} is not committed in {self.root}")
+        if epoch not in reachable:
+            raise RollbackError(
+                f"from_epoch: epoch {epoch}'s replay buffer was pruned; {self.root} can roll "
+                f"back to epoch {', '.join(map(str, reachable))} (the newest {KEPT_BUFFERS} "
+                "committed epochs keep theirs)"
+            )
+        manifest.epochs = [r for r in manifest.epochs if r.epoch <= epoch]
+        manifest.final_test = None
+        manifest.registered_model = None
+        self.write_manifest(manifest)
         return manifest

@@ -7,9 +7,8 @@ directory, so a retried task starts from the last state on disk, never from memo
 
 from __future__ import annotations
 
-import tempfile
+import logging
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -23,9 +22,8 @@ from gc_lib.curriculum_generation import CurriculumRequest, IterationReport
 from gc_lib.evaluation import summarize
 from gc_lib.methods import make_curriculum, train_for_method
 from gc_lib.policies import SB3Policy
-from gc_lib.replay import replay_genome
 from gc_lib.reporting import epochs_markdown
-from gc_lib.rollout import EpisodeResult, RolloutPool
+from gc_lib.rollout import RolloutPool
 from gc_lib.run_store import RunStore
 from gc_lib.scenarios import held_out_scenarios
 from gc_lib.training import env_kwargs, initial_checkpoint
@@ -42,6 +40,7 @@ from schemas.results import (
     TrainStats,
 )
 from tasks import tracking
+from tasks.renders import render_failures
 
 
 def _config(handle: RunHandle) -> tuple[RunStore, RunConfig]:
@@ -67,6 +66,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             manifest.config = config
             store.write_manifest(manifest)
         tracking.reopen_run(manifest.mlflow_run_id)
+        tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
         logger.info(
             "resuming %s after epoch %d/%d (MLflow run %s)",
             run_dir,
@@ -153,7 +153,7 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
         realised=result.realised,
     )
     store.write_curriculum(curriculum)
-    store.write_model(store.epoch_dir(epoch) / "ga_stats.json", result.stats)
+    store.write_ga_stats(epoch, result.stats)
     return result.stats
 
 
@@ -181,13 +181,14 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
         store.epoch_dir(epoch),
         report,
     )
-    store.write_model(store.epoch_dir(epoch) / "train_stats.json", stats)
+    store.write_train_stats(epoch, stats)
     return stats
 
 
 @task(name="evaluate-epoch", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
-def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats) -> EpochRecord:
-    """Test-set evaluation of the epoch's policy; logs the epoch to MLflow and commits it."""
+def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
+    """Test- and validation-set evaluation of the epoch's policy; commits the epoch, then logs
+    it to MLflow (exactly once, see `tracking.log_epochs_once`)."""
     logger = get_run_logger()
     store, config = _config(handle)
     start = time.perf_counter()
@@ -208,23 +209,15 @@ def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats)
     finally:
         pool.close()
     evaluation = summarize(results)
-    store.write_model(store.epoch_dir(epoch) / "evaluation.json", evaluation)
-    manifest = store.read_manifest()
-    previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0
-    record = EpochRecord(
-        epoch=epoch,
-        ga=ga,
-        train=train,
-        evaluation=evaluation,
-        validation=validation,
-        eval_seconds=time.perf_counter() - start,
-        env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
+    record = store.commit_evaluation(
+        epoch, evaluation, validation, eval_seconds=time.perf_counter() - start
     )
-    tracking.log_epoch(handle.mlflow_run_id, record, store.curriculum_path(epoch))
+    tracking.log_epochs_once(handle.mlflow_run_id, [record], store)
     if config.render_failures and epoch % config.render_every == 0:
         failures = [(i, r) for i, r in enumerate(results) if r.failed][: config.render_failures]
-        _render_failures(handle, config, epoch, policy, failures)
-    store.commit_epoch(record)
+        render_failures(
+            handle.mlflow_run_id, epoch, policy, failures, config.max_episode_steps, logger
+        )
     logger.info(
         "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s",
         epoch,
@@ -237,33 +230,6 @@ def evaluate_task(handle: RunHandle, epoch: int, ga: GAStats, train: TrainStats)
         f" · validation {100 * validation.failure_rate:.1f}%" if validation else "",
     )
     return record
-
-
-def _render_failures(
-    handle: RunHandle,
-    config: RunConfig,
-    epoch: int,
-    policy: SB3Policy,
-    failures: list[tuple[int, EpisodeResult]],
-) -> None:
-    """Render a few failing test scenarios to GIFs and log them; never fails the epoch."""
-    logger = get_run_logger()
-    with tempfile.TemporaryDirectory() as tmp:
-        gifs = []
-        for index, result in failures:
-            gif = Path(tmp) / f"test_{index:04d}_{result.outcome}.gif"
-            try:
-                replay_genome(
-                    result.genome,
-                    policy,
-                    max_episode_steps=config.max_episode_steps,
-                    render_to=gif,
-                )
-            except Exception as error:  # rendering needs an OpenGL/SDL backend; report, go on
-                logger.warning("could not render test scenario %d: %s", index, error)
-                return
-            gifs.append(gif)
-        tracking.log_renders(handle.mlflow_run_id, epoch, gifs)
 
 
 def _example_observations(config: RunConfig, store: RunStore, count: int = 4) -> np.ndarray:
@@ -353,8 +319,17 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
 
 
 def mark_failed(handle: RunHandle, status: str = "FAILED") -> None:
-    """Close the MLflow run of an interrupted or failed flow (its committed epochs stay)."""
-    tracking.finish_run(handle.mlflow_run_id, status=status)
+    """Close the MLflow run of an interrupted or failed flow (its committed epochs stay).
+
+    It runs while another error propagates: if MLflow cannot be reached, that is only logged,
+    so the original error is the one reported.
+    """
+    try:
+        tracking.finish_run(handle.mlflow_run_id, status=status)
+    except Exception as error:
+        logging.getLogger(__name__).warning(
+            "could not mark MLflow run %s %s: %s", handle.mlflow_run_id, status, error
+        )
 
 
 __all__ = [

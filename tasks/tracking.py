@@ -27,6 +27,7 @@ from mlflow.models import infer_signature
 from gc_lib.agents import ALGORITHMS
 from gc_lib.comparison_report import ComparisonFiles
 from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
+from gc_lib.run_store import RunStore
 from schemas.config import CompareConfig, RunConfig
 from schemas.results import EpochRecord, FinalTest, RunManifest
 
@@ -87,17 +88,33 @@ def reopen_run(run_id: str) -> None:
     client().update_run(run_id, status="RUNNING")
 
 
-def log_epoch(run_id: str, record: EpochRecord, curriculum_file: Path) -> None:
-    """Per-epoch metrics (``step=epoch``) and the epoch's curriculum as a JSON artifact."""
-    now = int(time.time() * 1000)
-    metrics = [
-        Metric(key, float(value), now, record.epoch) for key, value in record.metrics().items()
-    ]
+EPOCH_MARKER = "failure_rate"
+"""The metric whose point at ``step=epoch`` says that the epoch's batch was logged."""
+
+
+def log_epochs_once(run_id: str, records: list[EpochRecord], store: RunStore) -> None:
+    """Per-epoch metrics (``step=epoch``) and each epoch's curriculum, for the committed
+    ``records`` not logged yet: exactly one point per metric per epoch, however often a run
+    was killed, retried or resumed.
+
+    An epoch's metrics go in one batch (one transaction in MLflow's store), after its
+    curriculum artifact; whether its ``failure_rate`` point exists tells whether it is logged.
+    """
     mlflow_client = client()
-    mlflow_client.log_batch(run_id, metrics=metrics)
-    mlflow_client.log_text(
-        run_id, curriculum_file.read_text(), f"curricula/epoch_{record.epoch:04d}.json"
-    )
+    logged = {m.step for m in mlflow_client.get_metric_history(run_id, EPOCH_MARKER)}
+    for record in records:
+        if record.epoch in logged:
+            continue
+        curriculum = store.curriculum_path(record.epoch)
+        if curriculum.exists():
+            mlflow_client.log_text(
+                run_id, curriculum.read_text(), f"curricula/epoch_{record.epoch:04d}.json"
+            )
+        now = int(time.time() * 1000)
+        metrics = [
+            Metric(key, float(value), now, record.epoch) for key, value in record.metrics().items()
+        ]
+        mlflow_client.log_batch(run_id, metrics=metrics)
 
 
 def log_final_test(run_id: str, final_test: FinalTest) -> None:

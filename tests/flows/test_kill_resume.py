@@ -1,0 +1,105 @@
+"""SIGKILL at any moment, then resume: the run ends exactly as an uninterrupted one.
+
+A real training process (``gcurriculum train``) is killed with SIGKILL — its whole process
+group, as a container kill would — in the GA, in training, between training and the commit and
+at a random moment of evaluation, then resumed each time; a second process trains the same
+config straight through. Per-epoch records, the final policy and MLflow's metric history
+must agree, with exactly one point per metric per epoch.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from mlflow import MlflowClient
+
+from gc_lib.agents import load_agent
+from gc_lib.run_store import RunStore
+
+ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
+TIMING = {"seconds", "eval_seconds"}
+
+
+def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "flows.cli", *args],
+        cwd=cwd,
+        env=env,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
+    )
+
+
+def _kill_when(process: subprocess.Popen[str], pattern: str, delay: float = 0.0) -> bool:
+    """SIGKILL the process group once a log line contains ``pattern`` (after ``delay`` s);
+    False if the process ended first."""
+    assert process.stderr is not None
+    for line in process.stderr:
+        if pattern in line:
+            time.sleep(delay)
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait(timeout=60)
+            return True
+    process.wait(timeout=60)
+    return False
+
+
+def _without_timing(value: object) -> object:
+    if isinstance(value, dict):
+        return {k: _without_timing(v) for k, v in value.items() if k not in TIMING}
+    if isinstance(value, list):
+        return [_without_timing(v) for v in value]
+    return value
+
+
+def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
+    reference = _start(["train", *ARGS, "--run-dir", "reference"], tmp_path)
+    assert reference.wait(timeout=600) == 0
+    rng = random.Random(0)
+    kills = [
+        ("epoch 1/3 · GA iteration 1/", 0.0),  # in the GA
+        ("epoch 1/3 · training 150/300", 0.0),  # in training
+        ("epoch 2/3 · training 300/300", 0.0),  # trained, evaluation and commit to come
+        ("epoch 2/3 · training 300/300", rng.uniform(0.5, 2.5)),  # somewhere in evaluation
+        ("epoch 3/3 · test failure rate", 0.0),  # just after the commit and its logging
+    ]
+    command = ["train", *ARGS, "--run-dir", "run"]
+    killed = 0
+    for pattern, delay in kills:
+        killed += _kill_when(_start(command, tmp_path), pattern, delay)
+        command = ["resume", "run", "--no-register"]
+    assert killed == len(kills)
+    assert _start(command, tmp_path).wait(timeout=600) == 0
+
+    ref, run = RunStore(tmp_path / "reference"), RunStore(tmp_path / "run")
+    ref_manifest, run_manifest = ref.read_manifest(), run.read_manifest()
+    ref_epochs = [_without_timing(r.model_dump()) for r in ref_manifest.epochs]
+    assert [_without_timing(r.model_dump()) for r in run_manifest.epochs] == ref_epochs
+    assert run_manifest.final_test == ref_manifest.final_test
+    a = load_agent("sac", ref.epoch_dir(3)).policy.state_dict()
+    b = load_agent("sac", run.epoch_dir(3)).policy.state_dict()
+    assert all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+
+    client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    mlflow_run = client.get_run(run_manifest.mlflow_run_id)
+    assert mlflow_run.info.status == "FINISHED"
+    epoch_keys = ref_manifest.epochs[0].metrics().keys()
+    for key in epoch_keys:
+        steps = [m.step for m in client.get_metric_history(mlflow_run.info.run_id, key)]
+        assert sorted(steps) == [1, 2, 3], key
+    for key in ("failure_rate", "mean_reward", "curriculum_coverage"):
+        history = client.get_metric_history(mlflow_run.info.run_id, key)
+        ref_history = client.get_metric_history(ref_manifest.mlflow_run_id, key)
+        assert sorted((m.step, m.value) for m in history) == sorted(
+            (m.step, m.value) for m in ref_history
+        )
