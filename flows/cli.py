@@ -7,6 +7,7 @@ and exits with code 2, with nothing written to MLflow or the run directory.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 from collections import Counter
@@ -265,24 +266,46 @@ def compare(
 def resume(
     run_dir: Annotated[Path, typer.Argument(help="Run directory of an interrupted run.")],
     epochs: Annotated[int | None, typer.Option(help="Extend the run to this many epochs.")] = None,
+    from_epoch: Annotated[
+        int | None,
+        typer.Option(
+            help="Roll back to this committed epoch first (the newest two keep what it takes); "
+            "the run continues in a new MLflow run."
+        ),
+    ] = None,
     register: Annotated[bool, typer.Option(help="Register the final policy in MLflow.")] = True,
 ) -> None:
     """Continue a run after its last committed epoch (same MLflow run)."""
-    from schemas.results import RunManifest
+    from gc_lib.run_store import (
+        CheckpointError,
+        RollbackError,
+        RunDirBusy,
+        RunDirError,
+        RunStore,
+    )
 
+    store = RunStore(run_dir)
     try:
-        manifest = RunManifest.load(run_dir / "manifest.json")
-    except FileNotFoundError:
-        raise _fail(f"run_dir: no manifest.json in {run_dir}") from None
-    except ValidationError as error:
-        raise _fail(f"{run_dir / 'manifest.json'}: {format_validation_error(error)}") from None
-    config = manifest.config
-    if epochs is not None:
-        if epochs < manifest.last_epoch:
-            raise _fail(
-                f"epochs: {epochs} is fewer than the {manifest.last_epoch} already committed"
-            )
-        config = config.model_copy(update={"epochs": epochs})
+        manifest = store.read_manifest()
+        if manifest.tracking_uri and not os.environ.get("MLFLOW_TRACKING_URI"):
+            os.environ["MLFLOW_TRACKING_URI"] = manifest.tracking_uri  # resume from anywhere
+        config = manifest.config
+        if epochs is not None:
+            committed = from_epoch if from_epoch is not None else manifest.last_epoch
+            if epochs < committed:
+                raise UsageError(f"epochs: {epochs} is fewer than the {committed} committed")
+            config = config.model_copy(update={"epochs": epochs})
+        if from_epoch is not None:
+            store.check_free()
+            from tasks.stages import roll_back
+
+            roll_back(run_dir, from_epoch)
+        else:
+            store.verify_checkpoint(manifest.last_epoch)
+    except (RunDirError, CheckpointError, RollbackError, UsageError) as error:
+        raise _fail(str(error)) from None
+    except RunDirBusy as error:
+        raise _fail(f"run_dir: {error}") from None
     _run_training(config, str(run_dir), register)
 
 
@@ -319,13 +342,16 @@ def _load_policy(
     assert checkpoint is not None
     max_steps = None
     if checkpoint.is_dir() and (checkpoint / "manifest.json").exists():
-        from gc_lib.run_store import RunStore
+        from gc_lib.run_store import RunDirError, RunStore
 
         store = RunStore(checkpoint)
-        manifest = store.read_manifest()
+        try:
+            manifest = store.read_manifest()
+        except RunDirError as error:
+            raise UsageError(f"checkpoint: {error}") from None
         benchmark = benchmark or manifest.config.benchmark
         max_steps = manifest.config.max_episode_steps
-        checkpoint = store.policy_path(manifest.last_epoch)
+        checkpoint = store.policy_path(manifest.selected_epoch if manifest.epochs else 0)
     elif checkpoint.is_dir():
         checkpoint = checkpoint / "policy.zip"
     if not checkpoint.exists():
@@ -335,6 +361,28 @@ def _load_policy(
     except ValueError as error:
         raise UsageError(f"checkpoint: {error}") from None
     return SB3Policy(model), benchmark, max_steps
+
+
+def _check_fits(policy: Policy, benchmark: str, source: str) -> None:
+    """One action on the benchmark's first observation: a policy of another benchmark fails."""
+    import numpy as np
+
+    from gc_lib.benchmarks import make_env
+
+    env = make_env(benchmark)
+    obs, _ = env.reset(seed=0)
+    expected = env.action_space.shape
+    env.close()
+    try:
+        actions = np.asarray(policy(obs[None, :].astype(np.float32)))
+        fits = actions.shape[1:] == expected
+    except Exception:
+        fits = False
+    if not fits:
+        raise UsageError(
+            f"{source}: this policy does not fit {benchmark} (observations of shape "
+            f"{obs.shape}, actions of shape {expected})"
+        )
 
 
 @app.command()
@@ -360,6 +408,7 @@ def evaluate(
         if benchmark is not None:
             _check_choice("benchmark", benchmark, BENCHMARK_IDS)
         policy, resolved, run_steps = _load_policy(model_uri, checkpoint, benchmark)
+        _check_fits(policy, resolved or "lunar-lander", "model_uri" if model_uri else "checkpoint")
     except UsageError as error:
         raise _fail(str(error)) from None
     import torch
@@ -418,12 +467,16 @@ def replay(
         if render is not None and render.suffix.lower() != ".gif":
             raise UsageError(f"render: only .gif output is supported, got {render.name!r}")
         policy, _, run_steps = _load_policy(model_uri, checkpoint, genome.benchmark)
+        _check_fits(policy, genome.benchmark, "model_uri" if model_uri else "checkpoint")
     except UsageError as error:
         raise _fail(str(error)) from None
-    from gc_lib.replay import replay_genome
+    from gc_lib.replay import RenderError, replay_genome
 
     steps = max_episode_steps or run_steps or EPISODE_BUDGETS[genome.benchmark]
-    result = replay_genome(genome, policy, max_episode_steps=steps, render_to=render)
+    try:
+        result = replay_genome(genome, policy, max_episode_steps=steps, render_to=render)
+    except RenderError as error:
+        raise _fail(f"render: {error}") from None
     table = Table(title=f"{genome.benchmark} · seed {genome.seed} · {len(genome.genes)} genes")
     table.add_column("field")
     table.add_column("value", justify="right")
@@ -449,6 +502,8 @@ def _read_genome(path: Path, index: int | None) -> Genome:
         data = json.loads(path.read_text())
     except FileNotFoundError:
         raise UsageError(f"genome_file: {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise UsageError(f"genome_file: {path} cannot be read ({error})") from None
     except json.JSONDecodeError as error:
         raise UsageError(
             f"genome_file: {path} is not valid JSON ({error.msg}, line {error.lineno})"
@@ -483,16 +538,15 @@ def report(
 ) -> None:
     """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
     from gc_lib.comparison_report import write_comparison
-    from gc_lib.run_store import RunStore
+    from gc_lib.run_store import RunDirError, RunStore
 
     names = [x.strip() for x in labels.split(",")] if labels is not None else None
     if names is not None and (len(names) != len(run_dirs) or not all(names)):
         raise _fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
-    stores = [RunStore(d) for d in run_dirs]
-    for store in stores:
-        if not store.exists():
-            raise _fail(f"run_dirs: no manifest.json in {store.root}")
-    runs = [s.summary() for s in stores]
+    try:
+        runs = [RunStore(d).summary() for d in run_dirs]
+    except RunDirError as error:
+        raise _fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
     if names is not None:
         runs = [r.model_copy(update={"label": n}) for r, n in zip(runs, names, strict=True)]
     runs = [r for r in runs if r.epochs]

@@ -7,6 +7,8 @@ from, even when that genome was shorter than the scenario needed.
 
 from __future__ import annotations
 
+import gc
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,6 +18,10 @@ import numpy as np
 from gc_lib.benchmarks import make_env
 from gc_lib.policies import Policy
 from schemas import Genome
+
+
+class RenderError(RuntimeError):
+    """The environment cannot render on this machine (no OpenGL / SDL backend)."""
 
 
 @dataclass
@@ -65,7 +71,22 @@ def replay_genome(
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}
     observations, actions, rewards, frames = [obs], [], [], []
     if render_to is not None:
-        frames.append(env.render())
+        failure = None
+        hook = sys.unraisablehook
+        try:
+            frames.append(env.render())
+        except Exception as error:  # pygame / MuJoCo GL backends raise many types
+            failure = _render_failure(genome.benchmark, error)
+            # gymnasium's half-built viewer fails again in __del__ once this error is freed
+            # (leaving this block): keep that off stderr.
+            sys.unraisablehook = lambda _: None
+        if failure is not None:
+            try:
+                gc.collect()
+                env.close()
+            finally:
+                sys.unraisablehook = hook
+            raise RenderError(failure)
     while True:
         action = np.asarray(policy(obs[None, :]))[0]
         obs, reward, terminated, truncated, info = env.step(action)
@@ -91,6 +112,15 @@ def replay_genome(
     if render_to is not None:
         write_gif(frames, render_to, fps=fps)
     return replay
+
+
+def _render_failure(benchmark: str, error: Exception) -> str:
+    text = str(error).strip()
+    first = text.splitlines()[0] if text else ""
+    return (
+        f"cannot render {benchmark} here ({type(error).__name__}: {first}); for MuJoCo set "
+        "MUJOCO_GL=egl or osmesa (an OpenGL backend this machine has), or leave out --render"
+    )
 
 
 def write_gif(

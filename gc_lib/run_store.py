@@ -23,16 +23,19 @@ from __future__ import annotations
 
 import fcntl
 import json
+import pickle
+import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from gc_lib.agents import BUFFER_SUFFIX, POLICY, POLICY_FILE
 from gc_lib.durable import write_atomic
 from schemas import Curriculum, Genome
+from schemas.presets import format_validation_error
 from schemas.results import (
     EpochRecord,
     EvaluationResult,
@@ -53,6 +56,14 @@ class RunDirBusy(RuntimeError):
 
 class RollbackError(ValueError):
     """A rollback asked for an epoch that cannot be continued from."""
+
+
+class CheckpointError(ValueError):
+    """A committed epoch's files cannot be read; the message says how to recover."""
+
+
+class RunDirError(ValueError):
+    """A run directory's manifest is missing or unreadable (the message is one line)."""
 
 
 def write_genomes(path: Path, genomes: list[Genome]) -> None:
@@ -114,7 +125,16 @@ class RunStore:
         return self.manifest_path.exists()
 
     def read_manifest(self) -> RunManifest:
-        return RunManifest.load(self.manifest_path)
+        """The manifest; `RunDirError` (one line, naming the file) if missing or unreadable."""
+        path = self.manifest_path
+        try:
+            return RunManifest.load(path)
+        except FileNotFoundError:
+            raise RunDirError(f"run_dir: no manifest.json in {self.root}") from None
+        except ValidationError as error:
+            raise RunDirError(f"{path}: {format_validation_error(error)}") from None
+        except (OSError, UnicodeDecodeError) as error:
+            raise RunDirError(f"{path}: cannot be read ({error})") from None
 
     def write_manifest(self, manifest: RunManifest) -> None:
         write_atomic(self.manifest_path, manifest.model_dump_json(indent=2))
@@ -231,6 +251,39 @@ class RunStore:
         """Whether ``epoch``'s checkpoint can be trained on (its replay buffer is kept)."""
         return (self.epoch_dir(epoch) / f"{POLICY}{BUFFER_SUFFIX}").exists()
 
+    def reachable_epochs(self) -> list[int]:
+        """Committed epochs (0: the untrained agent) a run can continue from."""
+        committed = [0, *(r.epoch for r in self.read_manifest().epochs)]
+        return [e for e in committed if self.has_buffers(e)]
+
+    def verify_checkpoint(self, epoch: int) -> None:
+        """Load ``epoch``'s checkpoint files (policies and replay buffers) once; a file that
+        fails raises `CheckpointError` naming it and the epochs to roll back to."""
+        directory = self.epoch_dir(epoch)
+        files = sorted(directory.glob("*.zip")) + sorted(directory.glob(f"*{BUFFER_SUFFIX}"))
+        if not files:
+            self._unreadable(epoch, directory / POLICY_FILE, "it is missing")
+        for path in files:
+            try:
+                if path.suffix == ".zip":
+                    with zipfile.ZipFile(path) as archive:
+                        bad = archive.testzip()
+                    if bad is not None:
+                        raise ValueError(f"member {bad} is corrupt")
+                else:
+                    with path.open("rb") as handle:
+                        pickle.load(handle)
+            except Exception as error:
+                self._unreadable(epoch, path, f"{type(error).__name__}: {error}")
+
+    def _unreadable(self, epoch: int, path: Path, why: str) -> None:
+        earlier = [e for e in self.reachable_epochs() if e < epoch]
+        if earlier:
+            hint = f"roll back with `gcurriculum resume {self.root} --from-epoch {earlier[-1]}`"
+        else:
+            hint = "no earlier epoch keeps its replay buffer: start the run again"
+        raise CheckpointError(f"{path}: committed epoch {epoch} cannot be read ({why}); {hint}")
+
     def rollback(self, epoch: int) -> RunManifest:
         """Forget the epochs after ``epoch`` so that training continues from its checkpoint.
 
@@ -239,7 +292,7 @@ class RunStore:
         """
         manifest = self.read_manifest()
         committed = [0, *(r.epoch for r in manifest.epochs)]
-        reachable = [e for e in committed if self.has_buffers(e)]
+        reachable = self.reachable_epochs()
         if epoch not in committed:
             raise RollbackError(f"from_epoch: epoch {epoch} is not committed in {self.root}")
         if epoch not in reachable:

@@ -155,6 +155,10 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 }
 
 
+COMMAND_LINE_FIELDS = frozenset({"benchmark", "method", "preset", "seed"})
+"""Fields the command line (and a comparison row) sets: an override may not replace them."""
+
+
 class ConfigError(ValueError):
     """A preset, override or config value is invalid; the message names the field."""
 
@@ -175,6 +179,8 @@ def _set_dotted(tree: dict[str, Any], dotted: str, value: Any) -> None:
 def format_validation_error(error: ValidationError) -> str:
     """One line naming the first bad field, e.g. ``ga.mutation_prob: Input should be <= 1``."""
     first = error.errors()[0]
+    if first["type"] == "json_invalid":  # a truncated or hand-broken file
+        return f"not valid JSON ({first['msg'].removeprefix('Invalid JSON: ')})"
     loc = ".".join(str(part) for part in first["loc"]) or "config"
     more = len(error.errors()) - 1
     suffix = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
@@ -199,6 +205,8 @@ def build_config(
     tree = copy.deepcopy(PRESETS[benchmark][preset])
     tree.update({"benchmark": benchmark, "method": method, "seed": seed, "preset": preset})
     for dotted, value in (overrides or {}).items():
+        if dotted in COMMAND_LINE_FIELDS:
+            raise ConfigError(f"{dotted}: set by its own option (--{dotted}), not by an override")
         _set_dotted(tree, dotted, value)
     try:
         return RunConfig.model_validate(tree)

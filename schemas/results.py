@@ -183,6 +183,11 @@ class RunManifest(_Record):
     config: RunConfig
     mlflow_run_id: str
     experiment_name: str
+    tracking_uri: str | None = Field(
+        None,
+        description="The MLflow tracking URI the run logs to (resume uses it when "
+        "MLFLOW_TRACKING_URI is not set, e.g. from another working directory).",
+    )
     epochs: list[EpochRecord] = Field(default_factory=list)
     registered_model: str | None = Field(None, description="models:/name/version once finished.")
     final_test: FinalTest | None = Field(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -65,6 +66,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
         if manifest.config.epochs != config.epochs:
             manifest.config = config
             store.write_manifest(manifest)
+        store.verify_checkpoint(manifest.last_epoch)
         tracking.reopen_run(manifest.mlflow_run_id)
         tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
         logger.info(
@@ -93,6 +95,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             config=config,
             mlflow_run_id=run_id,
             experiment_name=tracking.experiment_name(config.benchmark),
+            tracking_uri=tracking.tracking_uri(),
         )
     )
     logger.info("run directory %s, MLflow run %s", run_dir, run_id)
@@ -316,6 +319,25 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
     )
     tracking.finish_run(handle.mlflow_run_id)
     return store.summary()
+
+
+def roll_back(run_dir: str | Path, epoch: int) -> RunManifest:
+    """Continue ``run_dir`` from committed ``epoch``: the later epochs are forgotten, and the
+    run goes on in a new MLflow run holding epochs 1..``epoch`` (MLflow cannot delete metric
+    points; the old run is tagged ``rolled_back_to``, the new one ``rolled_back_from``).
+
+    Raises `RollbackError` naming the epochs it can roll back to.
+    """
+    store = RunStore(run_dir)
+    store.verify_checkpoint(epoch)
+    manifest = store.rollback(epoch)
+    old = manifest.mlflow_run_id
+    manifest.mlflow_run_id = tracking.start_run(manifest.config, store.root)
+    tracking.link_rollback(old, manifest.mlflow_run_id, epoch)
+    store.write_manifest(manifest)
+    tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
+    tracking.finish_run(manifest.mlflow_run_id, status="KILLED")  # resume reopens it
+    return manifest
 
 
 def mark_failed(handle: RunHandle, status: str = "FAILED") -> None:

@@ -83,6 +83,14 @@ def start_run(config: RunConfig, run_dir: Path) -> str:
     return run.info.run_id
 
 
+def link_rollback(old_run_id: str, new_run_id: str, epoch: int) -> None:
+    """Tag both runs of a rollback to ``epoch``."""
+    mlflow_client = client()
+    mlflow_client.set_tag(old_run_id, "rolled_back_to", f"{new_run_id} (from epoch {epoch})")
+    mlflow_client.set_tag(new_run_id, "rolled_back_from", f"{old_run_id} (epoch {epoch})")
+    mlflow_client.set_terminated(old_run_id, status="KILLED")
+
+
 def reopen_run(run_id: str) -> None:
     """Mark a resumed run as running again."""
     client().update_run(run_id, status="RUNNING")

@@ -51,6 +51,11 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["compare", "--spec", "spec.toml"], "gc-x: ga.random_share: Input should be less than 1"),
         (["compare", "--spec", "spec.toml", "--seeds", "0"], "seeds: Input should be greater"),
         (["compare", "--methods", "gc,gc"], "row labels must be distinct"),
+        (["report", "broken", "--out", "rep"], "broken/manifest.json: not valid JSON (EOF"),
+        (["evaluate", "--checkpoint", "broken"], "checkpoint: broken/manifest.json: not valid"),
+        (["resume", "broken"], "broken/manifest.json: not valid JSON"),
+        (["replay", "adir", "--checkpoint", "x.zip"], "genome_file: adir cannot be read"),
+        (["train", "--set", "benchmark=walker"], "benchmark: set by its own option"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message) -> None:
@@ -60,6 +65,9 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message
     )
     (tmp_path / "other.json").write_text('{"benchmark": "pong", "seed": 1, "genes": []}')
     Genome(benchmark="lunar-lander", seed=1).save(tmp_path / "ok.json")
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "manifest.json").write_text('{"config": {"benchmark": "lunar')
+    (tmp_path / "adir").mkdir()
     (tmp_path / "spec.toml").write_text(
         'preset = "smoke"\nmethods = ["base"]\n[[variants]]\nlabel = "gc-x"\nmethod = "gc"\n'
         'overrides = { "ga.random_share" = 1.0 }\n'
@@ -138,6 +146,65 @@ def test_replay_a_curriculum_genome_records_and_renders(trained_run) -> None:
     assert curriculum_without_index.returncode == 2
     size = len(json.loads(curriculum.read_text())["genomes"])
     assert f"pick one with --index 0..{size - 1}" in curriculum_without_index.stderr
+
+
+def test_a_policy_of_another_benchmark_is_refused(trained_run) -> None:
+    root, _ = trained_run
+    Genome(benchmark="bipedal-walker-system", seed=1).save(root / "walker.json")
+    result = _cli("replay", "walker.json", "--checkpoint", "run", cwd=root)
+    assert result.returncode == 2
+    assert result.stderr.strip() == (
+        "error: checkpoint: this policy does not fit bipedal-walker-system (observations of "
+        "shape (24,), actions of shape (4,))"
+    )
+    evaluated = _cli("evaluate", "--checkpoint", "run", "--benchmark", "hopper", cwd=root)
+    assert evaluated.returncode == 2 and "does not fit hopper" in evaluated.stderr
+
+
+def test_render_without_an_opengl_backend_is_one_line(tmp_path) -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from gc_lib.agents import make_agent, save_checkpoint
+    from gc_lib.benchmarks import make_env
+
+    config = build_config("hopper", "smoke")
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("hopper")]), seed=0)
+    save_checkpoint(model, tmp_path, with_buffer=False)
+    Genome(benchmark="hopper", seed=2).save(tmp_path / "hop.json")
+    env = {**os.environ, "MUJOCO_GL": "disable"}  # mujoco without any OpenGL backend
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flows.cli",
+            "replay",
+            "hop.json",
+            "--checkpoint",
+            "policy.zip",
+            "--render",
+            "hop.gif",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: render: cannot render hopper here")
+    assert not (tmp_path / "hop.gif").exists()
+
+
+def test_mark_failed_never_hides_the_original_error(monkeypatch) -> None:
+    """With MLflow unreachable, closing the run only logs a warning."""
+    from schemas.results import RunHandle
+    from tasks.stages import mark_failed
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:9")
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "2")
+    mark_failed(RunHandle(run_dir="x", mlflow_run_id="0" * 32, next_epoch=1))
 
 
 def test_benchmark_is_read_from_a_registered_model_name() -> None:

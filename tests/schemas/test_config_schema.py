@@ -51,6 +51,9 @@ def test_paper_preset_matches_the_paper() -> None:
         ({"agent.learning_rate": float("nan")}, "agent.learning_rate: Input should be a finite"),
         ({"baselines.spdl_kl_bound": float("-inf")}, "baselines.spdl_kl_bound: Input should be"),
         ({"label": "GC Sized"}, "label: String should match pattern"),
+        ({"benchmark": "walker"}, "benchmark: set by its own option (--benchmark), not by an"),
+        ({"method": "base"}, "method: set by its own option (--method)"),
+        ({"seed": 4}, "seed: set by its own option (--seed)"),
     ],
 )
 def test_bad_override_names_the_field(overrides: dict, message: str) -> None:

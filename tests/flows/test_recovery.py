@@ -1,0 +1,98 @@
+"""Recovering a run: a damaged committed epoch is named in one line with the way out, and
+``resume --from-epoch`` rolls back to an earlier committed epoch; a run resumes from any
+working directory into its own MLflow store."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mlflow import MlflowClient
+
+from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.run_store import KEPT_BUFFERS, RollbackError, RunStore
+from schemas.presets import build_config
+
+
+def _cli(*args: str, cwd: Path, tracking: Path | None = None) -> subprocess.CompletedProcess[str]:
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    if tracking is not None:
+        env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tracking}"
+    return subprocess.run(
+        [sys.executable, "-m", "flows.cli", *args],
+        cwd=cwd,
+        env={**env, "COLUMNS": "200"},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+def _errors(result: subprocess.CompletedProcess[str]) -> list[str]:
+    return [line for line in result.stderr.splitlines() if line.startswith("error: ")]
+
+
+@pytest.fixture
+def three_epochs(mlflow_store: Path) -> RunStore:
+    config = build_config("lunar-lander", "smoke", method="base", overrides={"epochs": 3})
+    genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
+    return RunStore(mlflow_store / "run")
+
+
+def test_buffers_of_the_newest_two_epochs_are_kept(three_epochs: RunStore) -> None:
+    assert KEPT_BUFFERS == 2
+    assert [three_epochs.has_buffers(e) for e in range(4)] == [False, False, True, True]
+    assert three_epochs.reachable_epochs() == [2, 3]
+    with pytest.raises(RollbackError, match=r"epoch 1's replay buffer was pruned; .* epoch 2, 3"):
+        three_epochs.rollback(1)
+    with pytest.raises(RollbackError, match="epoch 7 is not committed"):
+        three_epochs.rollback(7)
+
+
+def test_a_damaged_epoch_is_named_and_rolled_back(three_epochs: RunStore, mlflow_store) -> None:
+    db = mlflow_store / "mlflow.db"
+    old_run = three_epochs.read_manifest().mlflow_run_id
+    buffer = three_epochs.epoch_dir(3) / "policy.buffer.pkl"
+    buffer.write_bytes(buffer.read_bytes()[:1000])  # a disk that lost the end of the file
+    damaged = _cli("resume", "run", "--epochs", "4", cwd=mlflow_store, tracking=db)
+    assert damaged.returncode == 2
+    assert _errors(damaged) == [
+        f"error: {buffer.relative_to(mlflow_store)}: committed epoch 3 cannot be read "
+        "(UnpicklingError: pickle data was truncated); roll back with `gcurriculum resume "
+        "run --from-epoch 2`"
+    ]
+    pruned = _cli("resume", "run", "--from-epoch", "1", cwd=mlflow_store, tracking=db)
+    assert pruned.returncode == 2 and "can roll back to epoch 2, 3" in _errors(pruned)[0]
+
+    rolled = _cli(
+        "resume", "run", "--from-epoch", "2", "--no-register", cwd=mlflow_store, tracking=db
+    )
+    assert rolled.returncode == 0, rolled.stderr
+    manifest = three_epochs.read_manifest()
+    assert [r.epoch for r in manifest.epochs] == [1, 2, 3]
+    client = MlflowClient(f"sqlite:///{db}")
+    new_run = client.get_run(manifest.mlflow_run_id)
+    assert manifest.mlflow_run_id != old_run and new_run.info.status == "FINISHED"
+    history = client.get_metric_history(new_run.info.run_id, "failure_rate")
+    assert sorted(m.step for m in history) == [1, 2, 3]  # 1-2 copied, 3 trained again
+    assert client.get_run(old_run).data.tags["rolled_back_to"].startswith(new_run.info.run_id)
+    assert new_run.data.tags["rolled_back_from"] == f"{old_run} (epoch 2)"
+
+
+def test_resume_from_another_directory_logs_to_the_runs_own_store(mlflow_store: Path) -> None:
+    config = build_config("lunar-lander", "smoke", method="base", overrides={"epochs": 1})
+    genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
+    elsewhere = mlflow_store / "elsewhere"
+    elsewhere.mkdir()
+    result = _cli(
+        "resume", str(mlflow_store / "run"), "--epochs", "2", "--no-register", cwd=elsewhere
+    )
+    assert result.returncode == 0, result.stderr
+    assert not (elsewhere / "mlflow.db").exists()
+    manifest = RunStore(mlflow_store / "run").read_manifest()
+    client = MlflowClient(f"sqlite:///{mlflow_store / 'mlflow.db'}")
+    history = client.get_metric_history(manifest.mlflow_run_id, "failure_rate")
+    assert sorted(m.step for m in history) == [1, 2]
