@@ -330,7 +330,14 @@ def _load_policy(
 
         from tasks.tracking import tracking_uri
 
-        mlflow.set_tracking_uri(tracking_uri())
+        uri = tracking_uri()
+        database = uri.removeprefix("sqlite:///")
+        if uri.startswith("sqlite:///") and not Path(database).exists():
+            raise UsageError(
+                f"model_uri: cannot load {model_uri!r}: no MLflow database at {database} "
+                "(run where the model was trained, or set MLFLOW_TRACKING_URI)"
+            )
+        mlflow.set_tracking_uri(uri)
         try:
             model = mlflow.pyfunc.load_model(model_uri)
         except Exception as error:  # MLflow raises many types for a bad URI
@@ -421,8 +428,10 @@ def evaluate(
     bench = resolved or "lunar-lander"
     steps = max_episode_steps or run_steps or EPISODE_BUDGETS[bench]
     scenarios = held_out_scenarios(bench, episodes)
-    pool = RolloutPool(bench, min(envs, episodes), max_episode_steps=steps)
-    with err.status(f"evaluating on {episodes} held-out {bench} scenarios..."):
+    with (
+        RolloutPool(bench, min(envs, episodes), max_episode_steps=steps) as pool,
+        err.status(f"evaluating on {episodes} held-out {bench} scenarios..."),
+    ):
         result = summarize(pool.run(scenarios, policy))
     if as_json:
         out.print_json(result.model_dump_json())

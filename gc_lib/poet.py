@@ -37,6 +37,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.agents import BUFFER_SUFFIX, POLICY, load_agent, save_checkpoint
 from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult
+from gc_lib.durable import replacing
 from gc_lib.encoders import FixedLengthEncoder, encoder
 from gc_lib.genetic_distance import mean_consecutive_distance
 from gc_lib.policies import SB3Policy
@@ -184,7 +185,7 @@ def evolve(
         while len(pairs) > settings.poet_max_pairs:
             pairs.pop(0)  # the oldest pair retires
     for index, pair in enumerate(pairs):  # transfer: adopt a better agent
-        mine = own.get(pair.id, scorer.score(pair, pair.difficulty))
+        mine = own[pair.id] if pair.id in own else scorer.score(pair, pair.difficulty)
         others = [(scorer.score(o, pair.difficulty), o) for o in pairs if o.id != pair.id]
         if others:
             score, donor = max(others, key=lambda t: t[0])
@@ -198,13 +199,11 @@ def evolve(
 
 def copy_checkpoint(source_dir: Path, source: str, target_dir: Path, target: str) -> None:
     """Copy agent ``source`` (and its buffer) to ``target`` (e.g. the best agent to policy)."""
-    target_dir.mkdir(parents=True, exist_ok=True)
     for suffix in (".zip", BUFFER_SUFFIX):
         src = source_dir / f"{source}{suffix}"
         if src.exists():
-            tmp = target_dir / f".{target}{suffix}.tmp"
-            shutil.copyfile(src, tmp)
-            tmp.replace(target_dir / f"{target}{suffix}")
+            with replacing(target_dir / f"{target}{suffix}") as tmp:
+                shutil.copyfile(src, tmp)
 
 
 def curriculum_slices(state: POETState, size: int) -> list[tuple[int, int]]:
@@ -255,11 +254,12 @@ def train_pairs(
         returns += env.returns
         distances.append(env.mean_genetic_distance)
     validation = validation_scenarios(config.benchmark, config.seed, EVALUATION_EPISODES)
-    pool = RolloutPool(config.benchmark, EVALUATION_EPISODES, **env_kwargs(config))
     scores = {}
-    for pair in state.pairs:
-        model = load_agent(config.agent.algorithm, output, name=pair.agent)
-        scores[pair.agent] = np.mean([r.reward for r in pool.run(validation, SB3Policy(model))])
+    with RolloutPool(config.benchmark, EVALUATION_EPISODES, **env_kwargs(config)) as pool:
+        for pair in state.pairs:
+            model = load_agent(config.agent.algorithm, output, name=pair.agent)
+            rewards = [r.reward for r in pool.run(validation, SB3Policy(model))]
+            scores[pair.agent] = np.mean(rewards)
     best = max(scores, key=lambda agent: scores[agent])
     copy_checkpoint(output, best, output, POLICY)
     return TrainStats(

@@ -45,7 +45,11 @@ ProgressFn = Callable[[int, int], None]
 
 
 class RolloutPool:
-    """A fixed set of environments of one benchmark, reused across many rollouts."""
+    """A fixed set of environments of one benchmark, reused across many rollouts.
+
+    Use it as a context manager (``with RolloutPool(...) as pool:``) so that its environments
+    are closed even when a rollout raises.
+    """
 
     def __init__(self, benchmark: str, n_envs: int, **env_kwargs: Any) -> None:
         if n_envs < 1:
@@ -60,9 +64,20 @@ class RolloutPool:
         self.episodes = 0
         """Total episodes played by this pool."""
 
+    closed: bool = False
+
     def close(self) -> None:
-        for env in self.envs:
-            env.close()
+        """Close every environment (idempotent)."""
+        if not self.closed:
+            for env in self.envs:
+                env.close()
+            self.closed = True
+
+    def __enter__(self) -> RolloutPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def run(
         self,

@@ -108,9 +108,7 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
     logger = get_run_logger()
     store, config = _config(handle)
     model = load_agent(config.agent.algorithm, store.epoch_dir(epoch - 1))
-    pool = RolloutPool(
-        config.benchmark, min(config.rollout_envs, config.ga.population_size), **env_kwargs(config)
-    )
+    envs = min(config.rollout_envs, config.ga.population_size)
 
     def report(it: IterationReport) -> None:
         logger.info(
@@ -131,21 +129,19 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
         if config.ga.seed_population and epoch > 1
         else []
     )
-    request = CurriculumRequest(
-        config,
-        epoch,
-        SB3Policy(model),
-        pool,
-        previous_state,
-        report,
-        previous=store.epoch_dir(epoch - 1),
-        previous_curriculum=previous_curriculum,
-        stochastic_policy=SB3Policy(model, deterministic=False),
-    )
-    try:
+    with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
+        request = CurriculumRequest(
+            config,
+            epoch,
+            SB3Policy(model),
+            pool,
+            previous_state,
+            report,
+            previous=store.epoch_dir(epoch - 1),
+            previous_curriculum=previous_curriculum,
+            stochastic_policy=SB3Policy(model, deterministic=False),
+        )
         result = make_curriculum(request)
-    finally:
-        pool.close()
     if result.state is not None:
         store.write_search_state(epoch, result.state)
     curriculum = Curriculum(
@@ -199,18 +195,12 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     policy = SB3Policy(model)
     scenarios = store.read_test_set()
     validation_scenarios = store.read_validation_set()
-    pool = RolloutPool(
-        config.benchmark,
-        min(config.rollout_envs, max(len(scenarios), len(validation_scenarios))),
-        **env_kwargs(config),
-    )
-    try:
+    envs = min(config.rollout_envs, max(len(scenarios), len(validation_scenarios)))
+    with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
         results = pool.run(scenarios, policy)
         validation = (
             summarize(pool.run(validation_scenarios, policy)) if validation_scenarios else None
         )
-    finally:
-        pool.close()
     evaluation = summarize(results)
     record = store.commit_evaluation(
         epoch, evaluation, validation, eval_seconds=time.perf_counter() - start
@@ -258,16 +248,12 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     ):
         return manifest.final_test
     scenarios = held_out_scenarios(config.benchmark, config.final_test_set_size)
-    pool = RolloutPool(
-        config.benchmark, min(config.rollout_envs, len(scenarios)), **env_kwargs(config)
-    )
-    try:
-        evaluated: dict[int, EvaluationResult] = {}
+    envs = min(config.rollout_envs, len(scenarios))
+    evaluated: dict[int, EvaluationResult] = {}
+    with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
         for epoch in dict.fromkeys((manifest.last_epoch, selected)):
             model = load_agent(config.agent.algorithm, store.epoch_dir(epoch))
             evaluated[epoch] = summarize(pool.run(scenarios, SB3Policy(model)))
-    finally:
-        pool.close()
     final_test = FinalTest(
         scenarios=len(scenarios),
         selected_epoch=selected,

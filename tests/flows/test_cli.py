@@ -81,10 +81,15 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message
     assert set(tmp_path.iterdir()) == before  # no mlflow.db, no runs/, nothing
 
 
-def test_bad_model_uri_is_reported_in_one_line(tmp_path) -> None:
+def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> None:
     result = _cli("evaluate", "--model-uri", "models:/no-such-model/1", cwd=tmp_path)
     assert result.returncode == 2
     assert result.stderr.startswith("error: model_uri: cannot load 'models:/no-such-model/1'")
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []  # no mlflow.db made on the way
+    (tmp_path / "mlflow.db").write_bytes(b"")  # a store that exists but holds no such model
+    again = _cli("evaluate", "--model-uri", "models:/no-such-model/1", cwd=tmp_path)
+    assert again.returncode == 2 and "cannot load 'models:/no-such-model/1'" in again.stderr
 
 
 @pytest.fixture(scope="module")
@@ -104,16 +109,26 @@ def trained_run(tmp_path_factory):
 
 def test_evaluate_a_registered_model_and_a_checkpoint_agree(trained_run) -> None:
     root, summary = trained_run
+    # the smoke run's step budget (120) is read from the run dir; give the model URI the same
     by_model = _cli(
-        "evaluate", "--model-uri", summary.model_uri, "--episodes", "6", "--json", cwd=root
+        "evaluate",
+        "--model-uri",
+        summary.model_uri,
+        "--episodes",
+        "8",
+        "--max-episode-steps",
+        "120",
+        "--json",
+        cwd=root,
     )
-    by_run = _cli("evaluate", "--checkpoint", "run", "--episodes", "6", "--json", cwd=root)
+    by_run = _cli("evaluate", "--checkpoint", "run", "--episodes", "8", "--json", cwd=root)
     assert by_model.returncode == 0, by_model.stderr
     assert by_run.returncode == 0, by_run.stderr
     model_result, run_result = json.loads(by_model.stdout), json.loads(by_run.stdout)
-    assert model_result["episodes"] == run_result["episodes"] == 6
-    # the smoke run's step budget (120) is read from the run dir; the model URI uses 1000
-    assert run_result["mean_episode_length"] <= 120
+    assert model_result == run_result  # the registered model is the run's selected policy
+    # ... and both are the run's own evaluation of that epoch on its 8 test scenarios
+    selected = next(e for e in summary.epochs if e.epoch == summary.selected_epoch)
+    assert run_result == selected.evaluation.model_dump()
     assert by_model.stderr == ""
 
 

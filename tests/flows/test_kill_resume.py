@@ -24,6 +24,7 @@ from gc_lib.agents import load_agent
 from gc_lib.run_store import RunStore
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
+ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
 TIMING = {"seconds", "eval_seconds"}
 
 
@@ -83,6 +84,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path
 
     ref, run = RunStore(tmp_path / "reference"), RunStore(tmp_path / "run")
     ref_manifest, run_manifest = ref.read_manifest(), run.read_manifest()
+    assert all(r.ga.iterations >= 2 for r in ref_manifest.epochs)  # bred populations too
     ref_epochs = [_without_timing(r.model_dump()) for r in ref_manifest.epochs]
     assert [_without_timing(r.model_dump()) for r in run_manifest.epochs] == ref_epochs
     assert run_manifest.final_test == ref_manifest.final_test

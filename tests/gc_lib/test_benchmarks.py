@@ -188,3 +188,25 @@ def test_a_genome_of_another_benchmark_is_refused(benchmark: str) -> None:
         env.reset(options={"genome": Genome(benchmark=other, seed=0)})
     with pytest.raises(ValueError, match="genes"):
         env.reset(options={"genome": {"benchmark": benchmark, "seed": 0, "genes": [2.0]}})
+
+
+@pytest.mark.parametrize("benchmark", ["bipedal-walker-hardcore", "bipedal-walker-system"])
+@pytest.mark.parametrize(
+    ("where", "outcome", "failed"), [("end", "finished", False), ("start", "out_of_bounds", True)]
+)
+def test_walker_reaching_the_end_finishes_and_walking_off_the_start_fails(
+    benchmark: str, where: str, outcome: str, failed: bool
+) -> None:
+    """The walker is carried (its hull and legs moved) past the end of the course, or back off
+    its start; the next step ends the episode with that outcome."""
+    from gymnasium.envs.box2d.bipedal_walker import TERRAIN_GRASS, TERRAIN_LENGTH, TERRAIN_STEP
+
+    env = make_env(benchmark)
+    env.reset(options={"genome": _genome(benchmark)})
+    end = (TERRAIN_LENGTH - TERRAIN_GRASS) * TERRAIN_STEP
+    shift = (end + 1.0 - env.hull.position[0]) if where == "end" else -(env.hull.position[0] + 1.0)
+    for body in [env.hull, *env.legs]:
+        body.position = (body.position[0] + shift, body.position[1] + 2.0)
+    _, _, terminated, truncated, info = env.step(np.zeros(4, dtype=np.float32))
+    assert terminated and not truncated
+    assert (info["outcome"], info["failure"]) == (outcome, failed)

@@ -140,3 +140,33 @@ def test_poet_evolution_admits_the_most_novel_child_and_caps_pairs(tmp_path) -> 
     state, info = evolve(config, 3, state, pool, epochs / "0002")
     assert len(state.pairs) == 2 and [p.id for p in state.pairs] == [1, 2]  # oldest retired
     assert len(state.archive) == 3
+
+
+def test_poet_scores_each_pair_on_its_own_environment_once(tmp_path) -> None:
+    """No parent meets the criterion (nothing is admitted): the rollouts are exactly each
+    pair's own score, then each pair scored on the other's environment for the transfer."""
+    from gc_lib.poet import EVALUATION_EPISODES, Pair, POETState, evolve
+    from gc_lib.rollout import RolloutPool
+    from gc_lib.training import initial_checkpoint
+    from schemas.presets import build_config
+
+    config = build_config(
+        "lunar-lander",
+        "smoke",
+        method="poet",
+        overrides={
+            "baselines.poet_reward_range": [1e9, 2e9],  # no agent scores that much
+            "baselines.poet_interval": 1,
+            "env.max_episode_steps": 30,
+        },
+    )
+    epochs = tmp_path / "epochs"
+    initial_checkpoint(config, epochs / "0000")
+    (epochs / "0001").mkdir()
+    for name in ("poet_0", "poet_1"):
+        (epochs / "0001" / f"{name}.zip").write_bytes((epochs / "0000" / "policy.zip").read_bytes())
+    state = POETState([Pair(0, [0.0] * 5, 0, "policy"), Pair(1, [0.5] * 5, 0, "policy")], [], 2)
+    pool = RolloutPool("lunar-lander", 20, max_episode_steps=30)
+    _, info = evolve(config, 2, state, pool, epochs / "0001")
+    assert info["admitted"] == 0
+    assert pool.episodes == (2 + 2) * EVALUATION_EPISODES

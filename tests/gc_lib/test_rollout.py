@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from gc_lib.replay import replay_genome
 from gc_lib.rollout import RolloutPool
@@ -43,3 +44,20 @@ def test_policy_is_called_once_per_step_on_the_batch(engines_off) -> None:
     assert len(calls) == max(r.length for r in results)
     assert sum(calls) == pool.env_steps
     assert all(r.outcome == "crashed" for r in results)
+
+
+def test_a_pool_is_closed_when_a_rollout_raises(engines_off) -> None:
+    calls = []
+
+    def breaks_on_step_3(observations: np.ndarray) -> np.ndarray:
+        calls.append(len(observations))
+        if len(calls) == 3:
+            raise RuntimeError("policy failed")
+        return engines_off(observations)
+
+    genomes = [ScenarioSampler("lunar-lander").genome(seed) for seed in range(4)]
+    pool = RolloutPool("lunar-lander", n_envs=2)
+    with pytest.raises(RuntimeError, match="policy failed"), pool:
+        pool.run(genomes, breaks_on_step_3)
+    assert pool.closed and calls == [2, 2, 2]
+    pool.close()  # idempotent
