@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import sys
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,28 +17,23 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from pydantic import ValidationError
-from rich.box import SIMPLE
-from rich.console import Console
-from rich.table import Table
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
-from schemas import BENCHMARK_IDS, Genome
+from flows.console import err, evaluation_table, out, print_summary, replay_table
+from schemas import BENCHMARK_IDS
 from schemas.benchmark import EPISODE_BUDGETS
 from schemas.config import RunConfig
+from schemas.naming import benchmark_of_model
 from schemas.presets import PRESET_NAMES, ConfigError, build_config, format_validation_error
-from schemas.results import RunSummary
 
 if TYPE_CHECKING:
-    from gc_lib.policies import Policy
+    from gc_lib.policy_source import LoadedPolicy
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="Robust RL via Genetic Curriculum: train, evaluate and replay scenario genomes.",
 )
-# Piped or logged output is not wrapped at 80 columns: the result table stays one line a row.
-out = Console(width=None if sys.stdout.isatty() else 120)
-err = Console(stderr=True, width=None if sys.stderr.isatty() else 200)
 
 
 class UsageError(Exception):
@@ -69,43 +63,6 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
         raise UsageError(f"{name}: unknown {name} {value!r} (known: {', '.join(choices)})")
 
 
-def _summary_table(summary: RunSummary) -> Table:
-    table = Table(title=f"{summary.experiment_name} · run {summary.mlflow_run_id}", box=SIMPLE)
-    for column in ("epoch", "fail %", "reward", "curric", "GA it", "len", "dist", "steps", "sec"):
-        table.add_column(column, justify="right", no_wrap=True)
-    for record in summary.epochs:
-        m = record.metrics()
-        table.add_row(
-            str(record.epoch),
-            f"{100 * m['failure_rate']:.1f}±{100 * m['failure_rate_stderr']:.1f}",
-            f"{m['mean_reward']:.1f}±{m['reward_stderr']:.1f}",
-            f"{m['curriculum_size']:.0f}",
-            f"{m['ga_iterations']:.0f}",
-            f"{m['mean_genome_length']:.1f}",
-            f"{m['mean_genetic_distance']:.2f}",
-            f"{m['env_steps_total']:.0f}",
-            f"{m['epoch_seconds']:.0f}",
-        )
-    return table
-
-
-def _print_summary(summary: RunSummary) -> None:
-    out.print(_summary_table(summary))
-    final = summary.final
-    out.print(
-        f"final test failure rate {100 * final.failure_rate:.2f}% ± "
-        f"{100 * final.failure_rate_stderr:.2f}% (Wilson 95%: "
-        f"{100 * final.failure_rate_ci_low:.1f}–{100 * final.failure_rate_ci_high:.1f}%), "
-        f"reward {final.mean_reward:.1f} ± {final.reward_stderr:.1f} "
-        f"over {final.episodes} held-out scenarios",
-        highlight=False,
-    )
-    out.print(f"run directory   {summary.run_dir}", highlight=False)
-    out.print(f"MLflow run id   {summary.mlflow_run_id}", highlight=False)
-    if summary.model_uri:
-        out.print(f"registered model {summary.model_uri}", highlight=False)
-
-
 def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
     """Run the training flow; on Ctrl-C say how to continue (committed epochs are kept)."""
     from flows.genetic_curriculum import genetic_curriculum
@@ -117,7 +74,7 @@ def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
         raise _fail(f"run_dir: {error}") from None
     with _interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
         summary = genetic_curriculum(config, run_dir, register)
-    _print_summary(summary)
+    print_summary(summary)
 
 
 class Terminated(Exception):
@@ -309,87 +266,32 @@ def resume(
     _run_training(config, str(run_dir), register)
 
 
-def _benchmark_of_model(model_uri: str) -> str | None:
-    """The benchmark in a registered name ``models:/gcurriculum-<benchmark>-<method>/N``."""
-    name = model_uri.removeprefix("models:/").split("/")[0].removeprefix("gcurriculum-")
-    matches = [b for b in BENCHMARK_IDS if name.startswith(f"{b}-")]
-    return max(matches, key=len) if matches else None
-
-
 def _load_policy(
     model_uri: str | None, checkpoint: Path | None, benchmark: str | None
-) -> tuple[Policy, str | None, int | None]:
-    """(policy, benchmark, max_episode_steps) from a registered model, policy file or run dir."""
-    from gc_lib.agents import load_policy_file
-    from gc_lib.policies import SB3Policy
-
+) -> LoadedPolicy:
+    """A `LoadedPolicy` from a model URI or a checkpoint, checked against the benchmark."""
     if (model_uri is None) == (checkpoint is None):
         raise UsageError("give exactly one of --model-uri and --checkpoint")
+    from gc_lib.policy_source import LoadedPolicy, check_fits, load_checkpoint
+
     if model_uri is not None:
-        import mlflow
+        from tasks.tracking import load_registered_policy
 
-        from tasks.tracking import tracking_uri
-
-        uri = tracking_uri()
-        database = uri.removeprefix("sqlite:///")
-        if uri.startswith("sqlite:///") and not Path(database).exists():
-            raise UsageError(
-                f"model_uri: cannot load {model_uri!r}: no MLflow database at {database} "
-                "(run where the model was trained, or set MLFLOW_TRACKING_URI)"
-            )
-        mlflow.set_tracking_uri(uri)
-        try:
-            model = mlflow.pyfunc.load_model(model_uri)
-        except Exception as error:  # MLflow raises many types for a bad URI
-            first = (
-                str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-            )
-            raise UsageError(f"model_uri: cannot load {model_uri!r}: {first}") from None
-        return model.predict, benchmark or _benchmark_of_model(model_uri), None
-    assert checkpoint is not None
-    max_steps = None
-    if checkpoint.is_dir() and (checkpoint / "manifest.json").exists():
-        from gc_lib.run_store import RunDirError, RunStore
-
-        store = RunStore(checkpoint)
-        try:
-            manifest = store.read_manifest()
-        except RunDirError as error:
-            raise UsageError(f"checkpoint: {error}") from None
-        benchmark = benchmark or manifest.config.benchmark
-        max_steps = manifest.config.max_episode_steps
-        checkpoint = store.policy_path(manifest.selected_epoch if manifest.epochs else 0)
-    elif checkpoint.is_dir():
-        checkpoint = checkpoint / "policy.zip"
-    if not checkpoint.exists():
-        raise UsageError(f"checkpoint: {checkpoint} does not exist")
-    try:
-        model = load_policy_file(checkpoint)
-    except ValueError as error:
-        raise UsageError(f"checkpoint: {error}") from None
-    return SB3Policy(model), benchmark, max_steps
+        predict = load_registered_policy(model_uri)
+        loaded = LoadedPolicy(predict, benchmark or benchmark_of_model(model_uri), None)
+    else:
+        assert checkpoint is not None
+        loaded = load_checkpoint(checkpoint, benchmark)
+    source = "model_uri" if model_uri is not None else "checkpoint"
+    check_fits(loaded.policy, loaded.benchmark or "lunar-lander", source)
+    return loaded
 
 
-def _check_fits(policy: Policy, benchmark: str, source: str) -> None:
-    """One action on the benchmark's first observation: a policy of another benchmark fails."""
-    import numpy as np
+def _policy_errors() -> tuple[type[Exception], ...]:
+    from gc_lib.policy_source import PolicySourceError
+    from tasks.tracking import ModelUriError
 
-    from gc_lib.benchmarks import make_env
-
-    env = make_env(benchmark)
-    obs, _ = env.reset(seed=0)
-    expected = env.action_space.shape
-    env.close()
-    try:
-        actions = np.asarray(policy(obs[None, :].astype(np.float32)))
-        fits = actions.shape[1:] == expected
-    except Exception:
-        fits = False
-    if not fits:
-        raise UsageError(
-            f"{source}: this policy does not fit {benchmark} (observations of shape "
-            f"{obs.shape}, actions of shape {expected})"
-        )
+    return (UsageError, PolicySourceError, ModelUriError)
 
 
 @app.command()
@@ -414,9 +316,8 @@ def evaluate(
     try:
         if benchmark is not None:
             _check_choice("benchmark", benchmark, BENCHMARK_IDS)
-        policy, resolved, run_steps = _load_policy(model_uri, checkpoint, benchmark)
-        _check_fits(policy, resolved or "lunar-lander", "model_uri" if model_uri else "checkpoint")
-    except UsageError as error:
+        loaded = _load_policy(model_uri, checkpoint, benchmark)
+    except _policy_errors() as error:
         raise _fail(str(error)) from None
     import torch
 
@@ -425,33 +326,18 @@ def evaluate(
     from gc_lib.scenarios import held_out_scenarios
 
     torch.set_num_threads(1)
-    bench = resolved or "lunar-lander"
-    steps = max_episode_steps or run_steps or EPISODE_BUDGETS[bench]
+    bench = loaded.benchmark or "lunar-lander"
+    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS[bench]
     scenarios = held_out_scenarios(bench, episodes)
     with (
         RolloutPool(bench, min(envs, episodes), max_episode_steps=steps) as pool,
         err.status(f"evaluating on {episodes} held-out {bench} scenarios..."),
     ):
-        result = summarize(pool.run(scenarios, policy))
+        result = summarize(pool.run(scenarios, loaded.policy))
     if as_json:
         out.print_json(result.model_dump_json())
         return
-    table = Table(title=f"{bench}: {episodes} held-out scenarios, budget {steps} steps")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    table.add_row(
-        "failure rate",
-        f"{100 * result.failure_rate:.2f}% ± {100 * result.failure_rate_stderr:.2f}%",
-    )
-    table.add_row(
-        "Wilson 95% interval",
-        f"{100 * result.failure_rate_ci_low:.1f}–{100 * result.failure_rate_ci_high:.1f}%",
-    )
-    table.add_row("mean reward", f"{result.mean_reward:.1f} ± {result.reward_stderr:.1f}")
-    table.add_row("mean episode length", f"{result.mean_episode_length:.0f}")
-    for outcome, count in result.outcomes.items():
-        table.add_row(f"outcome: {outcome}", str(count))
-    out.print(table)
+    out.print(evaluation_table(result, bench, steps))
 
 
 @app.command()
@@ -471,64 +357,38 @@ def replay(
     render: Annotated[Path | None, typer.Option(help="Render the episode to this .gif.")] = None,
 ) -> None:
     """Replay one scenario with a policy and print how it ends."""
+    from schemas.genome import GenomeFileError, read_genome_file
+
     try:
-        genome = _read_genome(genome_file, index)
+        genome = read_genome_file(genome_file, index)
         if render is not None and render.suffix.lower() != ".gif":
             raise UsageError(f"render: only .gif output is supported, got {render.name!r}")
-        policy, _, run_steps = _load_policy(model_uri, checkpoint, genome.benchmark)
-        _check_fits(policy, genome.benchmark, "model_uri" if model_uri else "checkpoint")
-    except UsageError as error:
+        loaded = _load_policy(model_uri, checkpoint, genome.benchmark)
+    except (GenomeFileError, *_policy_errors()) as error:
         raise _fail(str(error)) from None
     from gc_lib.replay import RenderError, replay_genome
 
-    steps = max_episode_steps or run_steps or EPISODE_BUDGETS[genome.benchmark]
+    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS[genome.benchmark]
     try:
-        result = replay_genome(genome, policy, max_episode_steps=steps, render_to=render)
+        result = replay_genome(genome, loaded.policy, max_episode_steps=steps, render_to=render)
     except RenderError as error:
         raise _fail(f"render: {error}") from None
-    table = Table(title=f"{genome.benchmark} · seed {genome.seed} · {len(genome.genes)} genes")
-    table.add_column("field")
-    table.add_column("value", justify="right")
-    table.add_row("outcome", result.outcome)
-    table.add_row("failure", str(result.failed))
-    table.add_row("reward", f"{result.reward:.2f}")
-    table.add_row("steps", str(result.length))
-    table.add_row("genes used", f"{result.genes_used} of {len(genome.genes)} (rest from seed)")
-    for key, value in result.scenario.items():
-        table.add_row(key, f"{value:.3f}" if isinstance(value, float) else str(value))
-    out.print(table)
+    out.print(
+        replay_table(
+            genome,
+            result.outcome,
+            result.failed,
+            result.reward,
+            result.length,
+            result.genes_used,
+            result.scenario,
+        )
+    )
     if record is not None:
         result.recorded.save(record)
         out.print(f"realised genome written to {record}", highlight=False)
     if render is not None:
         out.print(f"rendered {result.length} steps to {render}", highlight=False)
-
-
-def _read_genome(path: Path, index: int | None) -> Genome:
-    from schemas import Curriculum
-
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise UsageError(f"genome_file: {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise UsageError(f"genome_file: {path} cannot be read ({error})") from None
-    except json.JSONDecodeError as error:
-        raise UsageError(
-            f"genome_file: {path} is not valid JSON ({error.msg}, line {error.lineno})"
-        ) from None
-    try:
-        if isinstance(data, dict) and "genomes" in data:
-            curriculum = Curriculum.model_validate(data)
-            if index is None or not 0 <= index < len(curriculum.genomes):
-                raise UsageError(
-                    f"index: {path} is a curriculum of {len(curriculum.genomes)} genomes; "
-                    f"pick one with --index 0..{len(curriculum.genomes) - 1}"
-                )
-            return curriculum.genomes[index]
-        return Genome.model_validate(data)
-    except ValidationError as error:
-        raise UsageError(f"{path}: {format_validation_error(error)}") from None
 
 
 @app.command()

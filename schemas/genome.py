@@ -137,3 +137,37 @@ class Curriculum(BaseModel):
 
     def to_json(self) -> str:
         return json.dumps(self.model_dump(mode="json"), separators=(",", ":"))
+
+
+class GenomeFileError(ValueError):
+    """A genome file cannot be read or validated (one-line message naming it)."""
+
+
+def read_genome_file(path: Path, index: int | None = None) -> Genome:
+    """A genome from a genome JSON file, or entry ``index`` of a curriculum file."""
+    from pydantic import ValidationError
+
+    from schemas.presets import format_validation_error
+
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise GenomeFileError(f"genome_file: {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise GenomeFileError(f"genome_file: {path} cannot be read ({error})") from None
+    except json.JSONDecodeError as error:
+        raise GenomeFileError(
+            f"genome_file: {path} is not valid JSON ({error.msg}, line {error.lineno})"
+        ) from None
+    try:
+        if isinstance(data, dict) and "genomes" in data:
+            curriculum = Curriculum.model_validate(data)
+            if index is None or not 0 <= index < len(curriculum.genomes):
+                raise GenomeFileError(
+                    f"index: {path} is a curriculum of {len(curriculum.genomes)} genomes; "
+                    f"pick one with --index 0..{len(curriculum.genomes) - 1}"
+                )
+            return curriculum.genomes[index]
+        return Genome.model_validate(data)
+    except ValidationError as error:
+        raise GenomeFileError(f"{path}: {format_validation_error(error)}") from None

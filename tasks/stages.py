@@ -30,6 +30,7 @@ from gc_lib.scenarios import held_out_scenarios
 from gc_lib.training import env_kwargs, initial_checkpoint
 from schemas import Curriculum
 from schemas.config import RunConfig
+from schemas.naming import experiment_name
 from schemas.results import (
     EpochRecord,
     EvaluationResult,
@@ -94,7 +95,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
         RunManifest(
             config=config,
             mlflow_run_id=run_id,
-            experiment_name=tracking.experiment_name(config.benchmark),
+            experiment_name=experiment_name(config.benchmark),
             tracking_uri=tracking.tracking_uri(),
         )
     )

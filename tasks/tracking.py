@@ -15,6 +15,7 @@ import logging
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mlflow
@@ -29,6 +30,7 @@ from gc_lib.comparison_report import ComparisonFiles
 from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
 from gc_lib.run_store import RunStore
 from schemas.config import CompareConfig, RunConfig
+from schemas.naming import experiment_name, registered_model_name
 from schemas.results import EpochRecord, FinalTest, RunManifest
 
 for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
@@ -44,14 +46,6 @@ def tracking_uri() -> str:
 
 def client() -> MlflowClient:
     return MlflowClient(tracking_uri=tracking_uri())
-
-
-def experiment_name(benchmark: str) -> str:
-    return f"gcurriculum-{benchmark}"
-
-
-def registered_model_name(config: RunConfig) -> str:
-    return f"gcurriculum-{config.benchmark}-{config.method}"
 
 
 def _experiment_id(mlflow_client: MlflowClient, benchmark: str) -> str:
@@ -230,7 +224,7 @@ def log_policy_model(
         )
     pyfunc_logger.setLevel(level)
     mlflow_client = client()
-    name = registered_model_name(config)
+    name = registered_model_name(config.benchmark, config.method)
     try:
         mlflow_client.get_registered_model(name)
     except MlflowException:
@@ -244,6 +238,29 @@ def log_policy_model(
         tags={"seed": str(config.seed), "preset": config.preset, "epoch": str(epoch)},
     )
     return f"models:/{name}/{version.version}"
+
+
+def load_registered_policy(model_uri: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The ``predict`` of a registered (or any MLflow) model; `ModelUriError` in one line."""
+    uri = tracking_uri()
+    database = uri.removeprefix("sqlite:///")
+    if uri.startswith("sqlite:///") and not Path(database).exists():  # do not create one
+        raise ModelUriError(
+            f"model_uri: cannot load {model_uri!r}: no MLflow database at {database} "
+            "(run where the model was trained, or set MLFLOW_TRACKING_URI)"
+        )
+    mlflow.set_tracking_uri(uri)
+    try:
+        model = mlflow.pyfunc.load_model(model_uri)
+    except Exception as error:  # MLflow raises many types for a bad URI
+        text = str(error).strip()
+        first = text.splitlines()[0] if text else type(error).__name__
+        raise ModelUriError(f"model_uri: cannot load {model_uri!r}: {first}") from None
+    return model.predict
+
+
+class ModelUriError(ValueError):
+    """A model URI that does not load (one-line message)."""
 
 
 def finish_run(run_id: str, status: str = "FINISHED") -> None:

@@ -223,13 +223,15 @@ def test_mark_failed_never_hides_the_original_error(monkeypatch) -> None:
 
 
 def test_benchmark_is_read_from_a_registered_model_name() -> None:
-    from flows.cli import _benchmark_of_model
+    from schemas.naming import benchmark_of_model, registered_model_name
 
-    assert _benchmark_of_model("models:/gcurriculum-walker-gc/3") == "walker"
-    assert _benchmark_of_model("models:/gcurriculum-bipedal-walker-system-rarl/1") == (
-        "bipedal-walker-system"
-    )
-    assert _benchmark_of_model("models:/someone-elses-model/1") is None
+    for benchmark in ("walker", "bipedal-walker-system", "bipedal-walker-hardcore"):
+        for method in ("gc", "rarl", "gc-no-mutation"):
+            name = registered_model_name(benchmark, method)
+            assert benchmark_of_model(f"models:/{name}/3") == benchmark
+            assert benchmark_of_model(f"models:/{name}@champion") == benchmark
+    assert benchmark_of_model("models:/someone-elses-model/1") is None
+    assert benchmark_of_model("models:/walker-gc/1") is None
 
 
 def test_report_tabulates_existing_runs(trained_run) -> None:
