@@ -24,7 +24,7 @@ from gc_lib.rollout import EpisodeResult, RolloutPool
 from gc_lib.scenarios import ScenarioSampler
 from schemas import Genome
 from schemas.config import GAConfig, RunConfig
-from schemas.results import GAStats
+from schemas.results import SearchStats
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class CurriculumResult:
     """The curriculum (failures in generation order) and how the search got there."""
 
     genomes: list[Genome]
-    stats: GAStats
+    stats: SearchStats
     state: dict[str, Any] | None = None
     """Method state to carry into the next epoch (SPDL's distribution, FPO's GP data)."""
     realised: list[Genome] = field(default_factory=list)
@@ -70,25 +70,10 @@ class CurriculumRequest:
     """The policy with its exploration noise (``ga.selection="learnability"`` rolls it out)."""
 
 
-def empty_search_stats() -> GAStats:
-    """The stats of an epoch without any search (``base``, the adversarial methods)."""
-    return GAStats(
-        iterations=0,
-        episodes=0,
-        env_steps=0,
-        failures_found=0,
-        curriculum_size=0,
-        population_failure_rates=[],
-        mean_genome_length=0.0,
-        curriculum_genetic_distance=0.0,
-        seconds=0.0,
-    )
-
-
 def curriculum_stats(
     genomes: Sequence[Genome], realised: Sequence[Genome], genes_used: Sequence[int] | None = None
 ) -> dict[str, float]:
-    """Length, fallback and distance figures of a curriculum (for `GAStats`).
+    """Length, fallback and distance figures of a curriculum (for `SearchStats`).
 
     ``genes_used`` (per scenario, how many of its own genes it consumed) gives the fallback
     figures; without it they are computed as if every draw came from the genes.
@@ -107,26 +92,57 @@ def curriculum_stats(
 
 
 def search_stats(
+    curriculum: Sequence[Genome] = (),
+    realised: Sequence[Genome] = (),
+    genes_used: Sequence[int] | None = None,
+    *,
+    iterations: int = 0,
+    episodes: int = 0,
+    env_steps: int = 0,
+    failures_found: int = 0,
+    population_failure_rates: Sequence[float] = (),
+    seconds: float = 0.0,
+    extra: dict[str, float] | None = None,
+) -> SearchStats:
+    """The one way every method builds its `SearchStats`; no argument: an epoch without a
+    search (``base``, the adversarial methods). The curriculum figures are computed on the
+    realised scenarios; a search that does not roll its curriculum out leaves ``realised``
+    empty and `with_realised` fills them in."""
+    figures = {
+        "mean_genome_length": float(np.mean([len(g) for g in curriculum])) if curriculum else 0.0,
+        "curriculum_genetic_distance": 0.0,
+    }
+    if realised:
+        figures.update(curriculum_stats(curriculum, realised, genes_used))
+    return SearchStats(
+        iterations=iterations,
+        episodes=episodes,
+        env_steps=env_steps,
+        failures_found=failures_found,
+        curriculum_size=len(curriculum),
+        population_failure_rates=list(population_failure_rates),
+        seconds=seconds,
+        extra=extra or {},
+        **figures,
+    )
+
+
+def one_shot_stats(
     curriculum: list[Genome],
     results: list[EpisodeResult],
     env_steps: int,
     seconds: float,
     extra: dict[str, float],
-) -> GAStats:
-    """Stats of a one-shot search: ``results`` are its rollouts, ``curriculum`` its output.
-
-    The curriculum's realised scenarios are filled in later (`with_realised`).
-    """
+) -> SearchStats:
+    """Stats of a one-shot search (SPDL, FPO): ``results`` are its rollouts."""
     failures = sum(r.failed for r in results)
-    return GAStats(
+    return search_stats(
+        curriculum,
         iterations=1 if results else 0,
         episodes=len(results),
         env_steps=env_steps,
         failures_found=failures,
-        curriculum_size=len(curriculum),
         population_failure_rates=[failures / len(results)] if results else [],
-        mean_genome_length=float(np.mean([len(g) for g in curriculum])) if curriculum else 0.0,
-        curriculum_genetic_distance=0.0,
         seconds=seconds,
         extra=extra,
     )
@@ -262,17 +278,16 @@ def generate_curriculum(
     kept = kept[:target]
     genomes = [r.genome for r in kept]
     realised = [r.realised for r in kept]
-    figures = {"mean_genome_length": 0.0, "curriculum_genetic_distance": 0.0}
-    figures.update(curriculum_stats(genomes, realised, [r.genes_used for r in kept]))
-    stats = GAStats(
+    stats = search_stats(
+        genomes,
+        realised,
+        [r.genes_used for r in kept],
         iterations=iteration,
         episodes=episodes,
         env_steps=pool.env_steps - steps_before,
         failures_found=len(found),
-        curriculum_size=len(kept),
         population_failure_rates=rates,
         seconds=time.perf_counter() - start,
         extra=extra,
-        **figures,
     )
     return CurriculumResult(genomes=genomes, stats=stats, realised=realised)

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult, search_stats
+from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult, one_shot_stats
 from gc_lib.encoders import encoder
 from gc_lib.scenarios import validation_scenarios
 from gc_lib.seeding import genome_seed, stream
@@ -141,7 +141,7 @@ def fpo_curriculum(request: CurriculumRequest) -> CurriculumResult:
         "psi_mean": float(psi.mean()),
         "gp_observations": float(len(state.observations)),
     }
-    stats = search_stats(
+    stats = one_shot_stats(
         curriculum, results, pool.env_steps - steps_before, time.perf_counter() - start, extra
     )
     return CurriculumResult(curriculum, stats, state=state.to_dict())

@@ -33,15 +33,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, get_args
+from typing import get_args
 
 from gc_lib.adversarial import ADVERSARIES, AdversarySpec
 from gc_lib.curriculum_generation import (
     CurriculumRequest,
     CurriculumResult,
-    empty_search_stats,
     generate_curriculum,
+    search_stats,
     with_realised,
 )
 from gc_lib.fpo import fpo_curriculum
@@ -51,7 +50,7 @@ from gc_lib.scenarios import ScenarioSampler
 from gc_lib.schedules import CurriculumSchedule, MixedSchedule, RandomSchedule, ScenarioSchedule
 from gc_lib.seeding import stream
 from gc_lib.spdl import spdl_curriculum
-from gc_lib.training import ProgressFn, train_epoch
+from gc_lib.training import TrainingRequest, train_epoch
 from schemas import Genome
 from schemas.config import MethodId, RunConfig
 from schemas.results import TrainStats
@@ -68,10 +67,7 @@ class GASearch:
 
 
 Builder = Callable[[CurriculumRequest], CurriculumResult]
-Trainer = Callable[
-    [RunConfig, int, list[Genome], dict[str, Any] | None, Path, Path, ProgressFn | None],
-    TrainStats,
-]
+Trainer = Callable[[TrainingRequest], TrainStats]
 
 
 @dataclass(frozen=True)
@@ -123,7 +119,7 @@ def make_curriculum(request: CurriculumRequest) -> CurriculumResult:
     if method.builder is not None:
         return with_realised(method.builder(request), request.config.benchmark)
     if method.search is None:
-        return CurriculumResult(genomes=[], stats=empty_search_stats())
+        return CurriculumResult(genomes=[], stats=search_stats())
     search = method.search
     config = request.config
     ga = config.ga
@@ -159,21 +155,14 @@ def make_curriculum(request: CurriculumRequest) -> CurriculumResult:
     )
 
 
-def train_for_method(
-    config: RunConfig,
-    epoch: int,
-    curriculum: list[Genome],
-    state: dict[str, Any] | None,
-    previous: Path,
-    output: Path,
-    progress: ProgressFn | None = None,
-) -> TrainStats:
-    """Train one epoch of the run's method from checkpoint ``previous`` into ``output``."""
-    trainer = METHODS[config.method].trainer
+def train_for_method(request: TrainingRequest) -> TrainStats:
+    """Train one epoch of the run's method from ``request.previous`` into ``request.output``."""
+    trainer = METHODS[request.config.method].trainer
     if trainer is not None:
-        return trainer(config, epoch, curriculum, state, previous, output, progress)
-    schedule = training_schedule(config, epoch, curriculum)
-    return train_epoch(config, epoch, schedule, previous, output, progress)
+        return trainer(request)
+    config, epoch = request.config, request.epoch
+    schedule = training_schedule(config, epoch, request.curriculum)
+    return train_epoch(config, epoch, schedule, request.previous, request.output, request.progress)
 
 
 def training_schedule(config: RunConfig, epoch: int, curriculum: list[Genome]) -> ScenarioSchedule:

@@ -36,19 +36,24 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.agents import BUFFER_SUFFIX, POLICY, load_agent, save_checkpoint
-from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult
+from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult, search_stats
 from gc_lib.durable import replacing
 from gc_lib.encoders import FixedLengthEncoder, encoder
-from gc_lib.genetic_distance import mean_consecutive_distance
 from gc_lib.policies import SB3Policy
 from gc_lib.rollout import RolloutPool
 from gc_lib.scenarios import validation_scenarios
 from gc_lib.schedules import CurriculumSchedule
 from gc_lib.seeding import agent_seed, genome_seed, stream
-from gc_lib.training import ProgressFn, env_kwargs, learn_steps, scheduled_env
+from gc_lib.training import (
+    ProgressFn,
+    TrainingRequest,
+    env_kwargs,
+    learn_steps,
+    scheduled_env,
+)
 from schemas import Genome
 from schemas.config import RunConfig
-from schemas.results import GAStats, TrainStats
+from schemas.results import TrainStats
 
 MUTATION_TRIALS = 8
 NOVELTY_NEIGHBOURS = 5
@@ -289,31 +294,27 @@ def poet_curriculum(request: CurriculumRequest) -> CurriculumResult:
         "max_difficulty": float(max(np.mean(p.difficulty) for p in state.pairs)),
     }
     episodes = pool.episodes - episodes_before
-    stats = GAStats(
+    stats = search_stats(
+        curriculum,
         iterations=1 if episodes else 0,
         episodes=episodes,
         env_steps=pool.env_steps - steps_before,
-        failures_found=0,
-        curriculum_size=len(curriculum),
-        population_failure_rates=[],
-        mean_genome_length=float(enc.length),
-        curriculum_genetic_distance=mean_consecutive_distance(curriculum),
         seconds=time.perf_counter() - start,
         extra=extra,
     )
     return CurriculumResult(curriculum, stats, state=state.to_dict())
 
 
-def poet_trainer(
-    config: RunConfig,
-    epoch: int,
-    curriculum: list[Genome],
-    state: dict[str, Any] | None,
-    previous: Path,
-    output: Path,
-    progress: ProgressFn | None,
-) -> TrainStats:
-    groups = len(encoder(config.benchmark).groups)
+def poet_trainer(request: TrainingRequest) -> TrainStats:
+    """Train every pair's agent on its environment (the `Trainer` of ``poet``)."""
+    config = request.config
+    state = POETState.from_dict(request.state, len(encoder(config.benchmark).groups))
     return train_pairs(
-        config, epoch, curriculum, POETState.from_dict(state, groups), previous, output, progress
+        config,
+        request.epoch,
+        request.curriculum,
+        state,
+        request.previous,
+        request.output,
+        request.progress,
     )

@@ -39,9 +39,9 @@ from schemas.presets import format_validation_error
 from schemas.results import (
     EpochRecord,
     EvaluationResult,
-    GAStats,
     RunManifest,
     RunSummary,
+    SearchStats,
     TrainStats,
 )
 
@@ -202,7 +202,7 @@ class RunStore:
     def train_stats_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / "train_stats.json"
 
-    def write_ga_stats(self, epoch: int, stats: GAStats) -> None:
+    def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
         self.write_model(self.ga_stats_path(epoch), stats)
 
     def write_train_stats(self, epoch: int, stats: TrainStats) -> None:
@@ -216,7 +216,7 @@ class RunStore:
         eval_seconds: float,
     ) -> EpochRecord:
         """Commit ``epoch`` from its evaluation and the search and training stats on disk."""
-        ga = GAStats.model_validate_json(self.ga_stats_path(epoch).read_text())
+        ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
         train = TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
         manifest = self.read_manifest()
         previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult, search_stats
+from gc_lib.curriculum_generation import CurriculumRequest, CurriculumResult, one_shot_stats
 from gc_lib.encoders import encoder
 from gc_lib.rollout import EpisodeResult
 from gc_lib.seeding import genome_seed, stream
@@ -187,7 +187,7 @@ def spdl_curriculum(request: CurriculumRequest) -> CurriculumResult:
     curriculum = [
         enc.genome(c, genome_seed(rng)) for c in distribution.sample(rng, config.ga.curriculum_size)
     ]
-    stats = search_stats(
+    stats = one_shot_stats(
         curriculum, results, pool.env_steps - steps_before, time.perf_counter() - start, extra
     )
     return CurriculumResult(curriculum, stats, state={"distribution": distribution.to_dict()})

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -32,10 +34,29 @@ from gc_lib.risk import RISK_ALGORITHMS
 from gc_lib.scenarios import ScenarioSampler
 from gc_lib.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
 from gc_lib.seeding import agent_seed, stream
+from schemas import Genome
 from schemas.config import RunConfig
 from schemas.results import TrainStats
 
 ProgressFn = Callable[[int, int], None]
+
+
+@dataclass
+class TrainingRequest:
+    """Everything a method needs to train one epoch (the training side's counterpart of
+    `gc_lib.curriculum_generation.CurriculumRequest`)."""
+
+    config: RunConfig
+    epoch: int
+    curriculum: list[Genome]
+    """The epoch's curriculum as training plays it (realised scenarios); empty: none."""
+    state: dict[str, Any] | None
+    """The method's search state after this epoch's search (POET's pairs)."""
+    previous: Path
+    """Checkpoint directory training continues from (epoch - 1)."""
+    output: Path
+    """Checkpoint directory the trained agent(s) go to."""
+    progress: ProgressFn | None = None
 
 
 def env_kwargs(config: RunConfig) -> dict[str, int]:

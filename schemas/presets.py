@@ -65,7 +65,7 @@ def _smoke_agent(algorithm: str) -> dict[str, Any]:
     }
 
 
-def _ga(population: int, curriculum: int, max_iterations: int = 20) -> dict[str, Any]:
+def _ga(*, population: int, curriculum: int, max_iterations: int = 20) -> dict[str, Any]:
     return {
         "population_size": population,
         "curriculum_size": curriculum,
@@ -74,7 +74,7 @@ def _ga(population: int, curriculum: int, max_iterations: int = 20) -> dict[str,
     }
 
 
-def _smoke(algorithm: str, max_episode_steps: int) -> dict[str, Any]:
+def _smoke(*, algorithm: str, max_episode_steps: int) -> dict[str, Any]:
     return {
         "epochs": 2,
         "steps_per_epoch": 300,
@@ -85,11 +85,13 @@ def _smoke(algorithm: str, max_episode_steps: int) -> dict[str, Any]:
         "render_failures": 1,
         "env": {"max_episode_steps": max_episode_steps},
         "agent": _smoke_agent(algorithm),
-        "ga": _ga(8, 8, max_iterations=3),
+        "ga": _ga(population=8, curriculum=8, max_iterations=3),
     }
 
 
-def _paper(epochs: int, steps: int, test: int, agent: dict[str, Any], curriculum: int) -> dict:
+def _paper(
+    *, epochs: int, steps: int, test: int, agent: dict[str, Any], curriculum: int
+) -> dict[str, Any]:
     """Paper Table "Training Duration and Testing Resolution" + section "Evaluation"."""
     return {
         "epochs": epochs,
@@ -98,12 +100,14 @@ def _paper(epochs: int, steps: int, test: int, agent: dict[str, Any], curriculum
         "validation_set_size": min(test, 1000),
         "final_test_set_size": test,
         "agent": agent,
-        "ga": _ga(100, curriculum),
+        "ga": _ga(population=100, curriculum=curriculum),
         "render_every": 10,
     }
 
 
-def _demo(agent: dict[str, Any], test: int, population: int, rollout_envs: int = 100) -> dict:
+def _demo(
+    *, agent: dict[str, Any], test: int, population: int, rollout_envs: int = 100
+) -> dict[str, Any]:
     """A CPU-sized run of 4 epochs × 5 000 steps (the pipeline at work, not a trained agent)."""
     return {
         "epochs": 4,
@@ -112,7 +116,7 @@ def _demo(agent: dict[str, Any], test: int, population: int, rollout_envs: int =
         "validation_set_size": test,
         "rollout_envs": rollout_envs,
         "agent": agent,
-        "ga": _ga(population, population, max_iterations=3),
+        "ga": _ga(population=population, curriculum=population, max_iterations=3),
     }
 
 
@@ -120,7 +124,7 @@ _SAC_WALKER_DEMO = {**_SAC_DEMO, "learning_starts": 2_000}
 
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "lunar-lander": {
-        "paper": _paper(80, 10_000, 2500, _SAC_PAPER, curriculum=100),
+        "paper": _paper(epochs=80, steps=10_000, test=2500, agent=_SAC_PAPER, curriculum=100),
         "demo": {
             "epochs": 10,
             "steps_per_epoch": 10_000,
@@ -128,29 +132,29 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
             "validation_set_size": 200,
             "final_test_set_size": 1000,
             "agent": _SAC_DEMO,
-            "ga": _ga(100, 100, max_iterations=5),
+            "ga": _ga(population=100, curriculum=100, max_iterations=5),
         },
-        "smoke": _smoke("sac", max_episode_steps=120),
+        "smoke": _smoke(algorithm="sac", max_episode_steps=120),
     },
     "bipedal-walker-hardcore": {
-        "paper": _paper(350, 100_000, 1000, _SAC_PAPER, curriculum=300),
-        "demo": _demo(_SAC_WALKER_DEMO, test=50, population=50, rollout_envs=50),
-        "smoke": _smoke("sac", max_episode_steps=60),
+        "paper": _paper(epochs=350, steps=100_000, test=1000, agent=_SAC_PAPER, curriculum=300),
+        "demo": _demo(agent=_SAC_WALKER_DEMO, test=50, population=50, rollout_envs=50),
+        "smoke": _smoke(algorithm="sac", max_episode_steps=60),
     },
     "bipedal-walker-system": {
-        "paper": _paper(30, 100_000, 2500, _SAC_PAPER, curriculum=300),
-        "demo": _demo(_SAC_WALKER_DEMO, test=50, population=50, rollout_envs=50),
-        "smoke": _smoke("sac", max_episode_steps=60),
+        "paper": _paper(epochs=30, steps=100_000, test=2500, agent=_SAC_PAPER, curriculum=300),
+        "demo": _demo(agent=_SAC_WALKER_DEMO, test=50, population=50, rollout_envs=50),
+        "smoke": _smoke(algorithm="sac", max_episode_steps=60),
     },
     "hopper": {
-        "paper": _paper(40, 50_000, 2500, _TD3_PAPER, curriculum=100),
-        "demo": _demo(_TD3_DEMO, test=100, population=100),
-        "smoke": _smoke("td3", max_episode_steps=400),
+        "paper": _paper(epochs=40, steps=50_000, test=2500, agent=_TD3_PAPER, curriculum=100),
+        "demo": _demo(agent=_TD3_DEMO, test=100, population=100),
+        "smoke": _smoke(algorithm="td3", max_episode_steps=400),
     },
     "walker": {
-        "paper": _paper(60, 50_000, 2500, _TD3_PAPER, curriculum=100),
-        "demo": _demo(_TD3_DEMO, test=100, population=100),
-        "smoke": _smoke("td3", max_episode_steps=400),
+        "paper": _paper(epochs=60, steps=50_000, test=2500, agent=_TD3_PAPER, curriculum=100),
+        "demo": _demo(agent=_TD3_DEMO, test=100, population=100),
+        "smoke": _smoke(algorithm="td3", max_episode_steps=400),
     },
 }
 

@@ -30,7 +30,7 @@ class EvaluationResult(_Record):
     env_steps: int = Field(ge=0)
 
 
-class GAStats(_Record):
+class SearchStats(_Record):
     """What one epoch's curriculum generation did."""
 
     iterations: int = Field(ge=0)
@@ -98,7 +98,7 @@ class EpochRecord(_Record):
     """Everything one completed epoch produced; committed only once all of it is on disk."""
 
     epoch: int = Field(ge=1)
-    ga: GAStats
+    ga: SearchStats
     train: TrainStats
     evaluation: EvaluationResult
     validation: EvaluationResult | None = Field(

@@ -27,7 +27,7 @@ from gc_lib.reporting import epochs_markdown
 from gc_lib.rollout import RolloutPool
 from gc_lib.run_store import RunStore
 from gc_lib.scenarios import held_out_scenarios
-from gc_lib.training import env_kwargs, initial_checkpoint
+from gc_lib.training import TrainingRequest, env_kwargs, initial_checkpoint
 from schemas import Curriculum
 from schemas.config import RunConfig
 from schemas.naming import experiment_name
@@ -35,10 +35,10 @@ from schemas.results import (
     EpochRecord,
     EvaluationResult,
     FinalTest,
-    GAStats,
     RunHandle,
     RunManifest,
     RunSummary,
+    SearchStats,
     TrainStats,
 )
 from tasks import tracking
@@ -104,7 +104,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
 
 
 @task(name="generate-curriculum", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
-def generate_curriculum_task(handle: RunHandle, epoch: int) -> GAStats:
+def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
     """GA with the frozen policy of epoch - 1; writes epochs/<epoch>/curriculum.json."""
     logger = get_run_logger()
     store, config = _config(handle)
@@ -172,7 +172,7 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
             "epoch %d/%d · training %d/%d steps (%s)", epoch, config.epochs, done, total, source
         )
 
-    stats = train_for_method(
+    request = TrainingRequest(
         config,
         epoch,
         curriculum.scenarios,
@@ -181,6 +181,7 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
         store.epoch_dir(epoch),
         report,
     )
+    stats = train_for_method(request)
     store.write_train_stats(epoch, stats)
     return stats
 

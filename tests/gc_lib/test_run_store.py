@@ -1,4 +1,4 @@
-"""The run directory commits epochs in order and prunes stale replay buffers."""
+"""The run directory commits epochs in order and prunes replay buffers resume cannot need."""
 
 from __future__ import annotations
 
@@ -6,46 +6,8 @@ import pytest
 
 from gc_lib.run_store import RunStore
 from schemas.presets import build_config
-from schemas.results import EpochRecord, EvaluationResult, GAStats, RunManifest, TrainStats
-
-
-def _record(epoch: int) -> EpochRecord:
-    ga = GAStats(
-        iterations=1,
-        episodes=8,
-        env_steps=100,
-        failures_found=8,
-        curriculum_size=8,
-        population_failure_rates=[1.0],
-        mean_genome_length=17.0,
-        curriculum_genetic_distance=17.0,
-        seconds=0.1,
-    )
-    train = TrainStats(
-        steps=10,
-        episodes=1,
-        failures=1,
-        mean_reward=-1.0,
-        mean_genetic_distance=0.0,
-        total_steps=10 * epoch,
-        seconds=0.1,
-    )
-    evaluation = EvaluationResult(
-        episodes=2,
-        failures=1,
-        failure_rate=0.5,
-        failure_rate_stderr=0.35,
-        failure_rate_ci_low=0.1,
-        failure_rate_ci_high=0.9,
-        mean_reward=0.0,
-        reward_stderr=1.0,
-        mean_episode_length=5.0,
-        outcomes={"crashed": 1, "landed": 1},
-        env_steps=10,
-    )
-    return EpochRecord(
-        epoch=epoch, ga=ga, train=train, evaluation=evaluation, eval_seconds=0.1, env_steps_total=1
-    )
+from schemas.results import RunManifest
+from tests.records import record as _record
 
 
 def test_commit_in_order_and_prune_buffers(tmp_path) -> None:
@@ -63,7 +25,12 @@ def test_commit_in_order_and_prune_buffers(tmp_path) -> None:
     assert [r.epoch for r in manifest.epochs] == [1, 2]
     assert store.read_manifest() == manifest
     buffers = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.glob("epochs/*/*.pkl"))
-    assert buffers == ["epochs/0002/adversary.buffer.pkl", "epochs/0002/policy.buffer.pkl"]
+    assert buffers == [  # the newest two committed epochs keep theirs
+        "epochs/0001/adversary.buffer.pkl",
+        "epochs/0001/policy.buffer.pkl",
+        "epochs/0002/adversary.buffer.pkl",
+        "epochs/0002/policy.buffer.pkl",
+    ]
     assert not list(tmp_path.rglob("*.tmp"))
     assert _record(2).metrics()["train_failure_rate"] == 1.0
 

@@ -5,55 +5,9 @@ from __future__ import annotations
 import pytest
 from pydantic import ValidationError
 
-from schemas.results import EpochRecord, EvaluationResult, GAStats, TrainStats, select_epoch
-
-
-def _evaluation(failure_rate: float, reward: float) -> EvaluationResult:
-    return EvaluationResult(
-        episodes=100,
-        failures=round(100 * failure_rate),
-        failure_rate=failure_rate,
-        failure_rate_stderr=0.0,
-        failure_rate_ci_low=0.0,
-        failure_rate_ci_high=1.0,
-        mean_reward=reward,
-        reward_stderr=0.0,
-        mean_episode_length=100.0,
-        outcomes={},
-        env_steps=10_000,
-    )
-
-
-def _record(epoch: int, validation: tuple[float, float] | None, test: float = 0.5) -> EpochRecord:
-    ga = GAStats(
-        iterations=0,
-        episodes=0,
-        env_steps=0,
-        failures_found=0,
-        curriculum_size=0,
-        population_failure_rates=[],
-        mean_genome_length=0.0,
-        curriculum_genetic_distance=0.0,
-        seconds=0.0,
-    )
-    train = TrainStats(
-        steps=1,
-        episodes=1,
-        failures=0,
-        mean_reward=0.0,
-        mean_genetic_distance=0.0,
-        total_steps=epoch,
-        seconds=0.0,
-    )
-    return EpochRecord(
-        epoch=epoch,
-        ga=ga,
-        train=train,
-        evaluation=_evaluation(test, 0.0),
-        validation=None if validation is None else _evaluation(*validation),
-        eval_seconds=0.0,
-        env_steps_total=epoch,
-    )
+from schemas.results import select_epoch
+from tests.records import evaluation as _evaluation
+from tests.records import record as _record
 
 
 def test_selection_uses_validation_only_then_reward_then_the_later_epoch() -> None:
