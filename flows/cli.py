@@ -6,12 +6,8 @@ and exits with code 2, with nothing written to MLflow or the run directory.
 
 from __future__ import annotations
 
-import json
 import os
-import signal
 from collections import Counter
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -19,6 +15,8 @@ import typer
 from pydantic import ValidationError
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
+from flows.cli_retrain import register_retrain_commands
+from flows.cli_support import UsageError, fail, interruptible, parse_overrides
 from flows.console import err, evaluation_table, out, print_summary, replay_table
 from schemas import BENCHMARK_IDS
 from schemas.benchmark import EPISODE_BUDGETS
@@ -36,28 +34,6 @@ app = typer.Typer(
 )
 
 
-class UsageError(Exception):
-    """Bad user input: reported on one line, exit code 2."""
-
-
-def _fail(message: str) -> typer.Exit:
-    err.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
-    return typer.Exit(code=2)
-
-
-def _parse_overrides(pairs: list[str]) -> dict[str, Any]:
-    overrides: dict[str, Any] = {}
-    for pair in pairs:
-        key, sep, raw = pair.partition("=")
-        if not sep or not key:
-            raise UsageError(f"--set expects KEY=VALUE, got {pair!r}")
-        try:
-            overrides[key.strip()] = json.loads(raw)
-        except json.JSONDecodeError:
-            overrides[key.strip()] = raw
-    return overrides
-
-
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
     if value not in choices:
         raise UsageError(f"{name}: unknown {name} {value!r} (known: {', '.join(choices)})")
@@ -71,39 +47,10 @@ def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
     try:
         RunStore(run_dir).check_free()  # fail fast, before Prefect starts
     except RunDirBusy as error:
-        raise _fail(f"run_dir: {error}") from None
-    with _interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
+        raise fail(f"run_dir: {error}") from None
+    with interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
         summary = genetic_curriculum(config, run_dir, register)
     print_summary(summary)
-
-
-class Terminated(Exception):
-    """SIGTERM arrived (``docker stop``, a scheduler, ``kill``)."""
-
-
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise Terminated
-
-
-@contextmanager
-def _interruptible(kept: str, again: str) -> Iterator[None]:
-    """Ctrl-C (exit 130) or SIGTERM (exit 143): say what is kept and how to continue.
-
-    Prefect's flow engine handles SIGTERM itself (the flow marks its MLflow run KILLED), then
-    re-sends it to the handler it found, this one.
-    """
-    from prefect.exceptions import TerminationSignal
-
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    try:
-        yield
-    except (KeyboardInterrupt, TerminationSignal, Terminated) as error:
-        code = 130 if isinstance(error, KeyboardInterrupt) else 143
-        what = "interrupted" if code == 130 else "terminated"
-        err.print(f"{what}: {kept}; continue with `gcurriculum {again}`", highlight=False)
-        raise typer.Exit(code=code) from None
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 @app.command()
@@ -126,7 +73,7 @@ def train(
 ) -> None:
     """Train one (method, seed) run; progress per epoch and GA iteration, then a result table."""
     try:
-        overrides = _parse_overrides(set_ or [])
+        overrides = parse_overrides(set_ or [])
         if epochs is not None:
             overrides["epochs"] = epochs
         config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides)
@@ -135,7 +82,7 @@ def train(
                 f"run_dir: {run_dir} already holds a run; use `gcurriculum resume {run_dir}`"
             )
     except (ConfigError, UsageError) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     from flows.genetic_curriculum import default_run_dir
 
     _run_training(config, str(run_dir) if run_dir else default_run_dir(config), register)
@@ -191,15 +138,15 @@ def compare(
         fields.update({k: v for k, v in given.items() if v is not None})
         if methods is not None:
             fields["methods"] = [m.strip() for m in methods.split(",") if m.strip()]
-        fields["overrides"] = {**fields.get("overrides", {}), **_parse_overrides(set_ or [])}
+        fields["overrides"] = {**fields.get("overrides", {}), **parse_overrides(set_ or [])}
         spec = CompareConfig.model_validate(fields)
         from flows.compare import run_configs
 
         configs = run_configs(spec)
     except ValidationError as error:
-        raise _fail(format_validation_error(error)) from None
+        raise fail(format_validation_error(error)) from None
     except (ConfigError, UsageError) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     from flows.compare import compare_methods
 
     err.print(
@@ -210,7 +157,7 @@ def compare(
 
     where = str(directory) if directory else default_compare_dir(spec)
     again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
-    with _interruptible(f"finished runs and committed epochs are kept in {where}", again):
+    with interruptible(f"finished runs and committed epochs are kept in {where}", again):
         summary = compare_methods(spec, where)
     from gc_lib.comparison import ablation_markdown, results_markdown
 
@@ -260,9 +207,9 @@ def resume(
         else:
             store.verify_checkpoint(manifest.last_epoch)
     except (RunDirError, CheckpointError, RollbackError, UsageError) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     except RunDirBusy as error:
-        raise _fail(f"run_dir: {error}") from None
+        raise fail(f"run_dir: {error}") from None
     _run_training(config, str(run_dir), register)
 
 
@@ -318,7 +265,7 @@ def evaluate(
             _check_choice("benchmark", benchmark, BENCHMARK_IDS)
         loaded = _load_policy(model_uri, checkpoint, benchmark)
     except _policy_errors() as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     import torch
 
     from gc_lib.evaluation import summarize
@@ -365,14 +312,14 @@ def replay(
             raise UsageError(f"render: only .gif output is supported, got {render.name!r}")
         loaded = _load_policy(model_uri, checkpoint, genome.benchmark)
     except (GenomeFileError, *_policy_errors()) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     from gc_lib.replay import RenderError, replay_genome
 
     steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS[genome.benchmark]
     try:
         result = replay_genome(genome, loaded.policy, max_episode_steps=steps, render_to=render)
     except RenderError as error:
-        raise _fail(f"render: {error}") from None
+        raise fail(f"render: {error}") from None
     out.print(
         replay_table(
             genome,
@@ -411,11 +358,11 @@ def report(
 
     names = [x.strip() for x in labels.split(",")] if labels is not None else None
     if names is not None and (len(names) != len(run_dirs) or not all(names)):
-        raise _fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
+        raise fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
     try:
         runs = [RunStore(d).summary() for d in run_dirs]
     except RunDirError as error:
-        raise _fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
+        raise fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
     if names is not None:
         runs = [r.model_copy(update={"label": n}) for r, n in zip(runs, names, strict=True)]
     runs = [r for r in runs if r.epochs]
@@ -423,14 +370,12 @@ def report(
     twice = [key for key, n in rows_of.items() if n > 1]
     if twice:
         label, seed = twice[0]
-        raise _fail(
-            f"run_dirs: two runs of {label} with seed {seed}; name them apart with --labels"
-        )
+        raise fail(f"run_dirs: two runs of {label} with seed {seed}; name them apart with --labels")
     if not runs:
-        raise _fail("run_dirs: none of these runs has a committed epoch yet")
+        raise fail("run_dirs: none of these runs has a committed epoch yet")
     benchmarks = {r.benchmark for r in runs}
     if len(benchmarks) > 1:
-        raise _fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
+        raise fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
     labels = list(dict.fromkeys(r.label for r in runs))
     title = f"{runs[0].benchmark}: {', '.join(labels)}"
     files = write_comparison(runs, labels, out_dir, title, per_run_tables=True)
@@ -449,10 +394,10 @@ def show_config(
     """Print the full, validated configuration a train command would use."""
     try:
         config = build_config(
-            benchmark, preset, method=method, overrides=_parse_overrides(set_ or [])
+            benchmark, preset, method=method, overrides=parse_overrides(set_ or [])
         )
     except (ConfigError, UsageError) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     out.print_json(config.model_dump_json())
 
 
@@ -468,16 +413,16 @@ def serve(
 ) -> None:
     """Serve the training flow as a Prefect deployment (runs on demand or on a schedule)."""
     try:
-        overrides = _parse_overrides(set_ or [])
+        overrides = parse_overrides(set_ or [])
         config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides)
         if cron is not None:
             from prefect.client.schemas.schedules import CronSchedule
 
             CronSchedule(cron=cron)
     except (ConfigError, UsageError) as error:
-        raise _fail(str(error)) from None
+        raise fail(str(error)) from None
     except ValidationError as error:
-        raise _fail(f"cron: {error.errors()[0]['msg']}") from None
+        raise fail(f"cron: {error.errors()[0]['msg']}") from None
     from flows.deployments import serve_training
 
     serve_training(config, name, cron)
@@ -489,6 +434,9 @@ def config_reference_command() -> None:
     from schemas.reference import config_reference
 
     print(config_reference())
+
+
+register_retrain_commands(app)
 
 
 def main() -> None:

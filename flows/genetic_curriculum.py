@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from prefect import flow
 from prefect.exceptions import TerminationSignal
 
 from gc_lib.run_store import RunStore
 from schemas.config import RunConfig
+from schemas.presets import build_config
 from schemas.results import RunSummary
 from tasks.stages import (
     evaluate_task,
@@ -60,3 +62,18 @@ def genetic_curriculum(
         except Exception:
             mark_failed(handle)
             raise
+
+
+@flow(name="train-preset", log_prints=False)
+def train_preset(
+    benchmark: str = "lunar-lander",
+    method: str = "gc",
+    preset: str = "demo",
+    seed: int = 0,
+    overrides: dict[str, Any] | None = None,
+    runs_root: str = "runs",
+) -> RunSummary:
+    """`genetic_curriculum` from a preset and overrides (the deployment's form: every
+    parameter is a plain value, as in ``prefect.yaml``). A new run directory each time."""
+    config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides or {})
+    return genetic_curriculum(config, default_run_dir(config, runs_root))

@@ -8,9 +8,10 @@ Layout::
       validation_set.json    the held-out validation scenarios (selects the deployed epoch)
       epochs/0000/           the untrained agent (policy.zip, policy.buffer.pkl)
       epochs/0001/           curriculum.json, ga_stats.json, policy.zip, policy.buffer.pkl,
-                             train_stats.json (and search_state.json for methods with state
-                             across epochs: SPDL, FPO, POET); the evaluation goes into the
-                             manifest's epoch record, built from these stats
+                             train_stats.json, test_failures.json (which test scenarios
+                             failed), and search_state.json for methods with state across
+                             epochs (SPDL, FPO, POET); the evaluation goes into the manifest's
+                             epoch record, built from these stats
       ...
 
 An epoch counts only once the manifest lists it; everything after the last committed epoch is
@@ -201,6 +202,17 @@ class RunStore:
 
     def train_stats_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / "train_stats.json"
+
+    def test_failures_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "test_failures.json"
+
+    def write_test_failures(self, epoch: int, indices: list[int]) -> None:
+        """Which test scenarios (indices into the test set) the epoch's policy failed."""
+        write_atomic(self.test_failures_path(epoch), json.dumps(indices))
+
+    def read_test_failures(self, epoch: int) -> list[int]:
+        path = self.test_failures_path(epoch)
+        return json.loads(path.read_text()) if path.exists() else []
 
     def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
         self.write_model(self.ga_stats_path(epoch), stats)

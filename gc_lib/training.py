@@ -27,7 +27,15 @@ from gc_lib.adversarial import (
     AsAdversary,
     adversary_alpha,
 )
-from gc_lib.agents import ADVERSARY, POLICY_FILE, load_agent, make_agent, save_checkpoint
+from gc_lib.agents import (
+    ADVERSARY,
+    BUFFER_SUFFIX,
+    POLICY,
+    POLICY_FILE,
+    load_agent,
+    make_agent,
+    save_checkpoint,
+)
 from gc_lib.benchmarks import make_env
 from gc_lib.policies import SB3Policy
 from gc_lib.risk import RISK_ALGORITHMS
@@ -133,6 +141,26 @@ def initial_checkpoint(config: RunConfig, directory: Path) -> None:
         adversary = _fresh_agent(config, adversary_env, agent_seed(config.seed, 0) + 1, 1.0)
         save_checkpoint(adversary, directory, with_buffer=True, name=ADVERSARY)
     env.close()
+
+
+def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> bool:
+    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of
+    ``source``, and its replay buffer when ``source`` kept one. Returns whether it did.
+
+    Only methods with one agent can warm-start (an adversary or POET's pairs have no
+    counterpart in a single policy).
+    """
+    if config.method in ADVERSARIES or config.method == "poet":
+        raise ValueError(f"init_from: {config.method} cannot start from a single policy")
+    policy = source / POLICY_FILE
+    if not policy.exists():
+        raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
+    model = load_agent(config.agent.algorithm, source)
+    buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
+    if buffer.exists():
+        model.load_replay_buffer(buffer)
+    save_checkpoint(model, directory, with_buffer=True)
+    return buffer.exists()
 
 
 def learn_steps(

@@ -296,6 +296,12 @@ class RunConfig(_Strict):
         2, ge=0, description="Failing test scenarios rendered to GIF and logged to MLflow."
     )
     render_every: int = Field(1, ge=1, description="Render failures every this many epochs.")
+    init_from: str | None = Field(
+        None,
+        description="Checkpoint directory the run starts from instead of an untrained agent "
+        "(policy.zip with its optimiser state, and policy.buffer.pkl where kept): a warm "
+        "start, as `gcurriculum retrain` does from the champion.",
+    )
     env: EnvConfig = Field(default_factory=EnvConfig)
     agent: AgentConfig
     ga: GAConfig = Field(default_factory=GAConfig)

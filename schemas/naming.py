@@ -28,3 +28,8 @@ def benchmark_of_model(model_uri: str) -> str | None:
         return None
     matches = [b for b in BENCHMARK_IDS if rest.startswith(f"{b}-")]
     return max(matches, key=len) if matches else None
+
+
+def archive_experiment_name(benchmark: str) -> str:
+    """Where the failure archive's versions live: one MLflow run per version."""
+    return f"{experiment_name(benchmark)}-failure-archive"

@@ -27,7 +27,12 @@ from gc_lib.reporting import epochs_markdown
 from gc_lib.rollout import RolloutPool
 from gc_lib.run_store import RunStore
 from gc_lib.scenarios import held_out_scenarios
-from gc_lib.training import TrainingRequest, env_kwargs, initial_checkpoint
+from gc_lib.training import (
+    TrainingRequest,
+    env_kwargs,
+    initial_checkpoint,
+    warm_start_checkpoint,
+)
 from schemas import Curriculum
 from schemas.config import RunConfig
 from schemas.naming import experiment_name
@@ -41,7 +46,7 @@ from schemas.results import (
     SearchStats,
     TrainStats,
 )
-from tasks import tracking
+from tasks import registry, tracking
 from tasks.renders import render_failures
 
 
@@ -89,7 +94,15 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
         store.write_validation_set(
             held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
         )
-    initial_checkpoint(config, store.epoch_dir(0))
+    if config.init_from is not None:
+        with_buffer = warm_start_checkpoint(config, Path(config.init_from), store.epoch_dir(0))
+        logger.info(
+            "warm start from %s (%s)",
+            config.init_from,
+            "policy, optimisers and replay buffer" if with_buffer else "policy and optimisers",
+        )
+    else:
+        initial_checkpoint(config, store.epoch_dir(0))
     run_id = tracking.start_run(config, store.root)
     store.write_manifest(
         RunManifest(
@@ -204,6 +217,7 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
             summarize(pool.run(validation_scenarios, policy)) if validation_scenarios else None
         )
     evaluation = summarize(results)
+    store.write_test_failures(epoch, [i for i, r in enumerate(results) if r.failed])
     record = store.commit_evaluation(
         epoch, evaluation, validation, eval_seconds=time.perf_counter() - start
     )
@@ -287,7 +301,7 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
     manifest = store.read_manifest()
     if register_model and manifest.registered_model is None:
         policy = store.policy_path(manifest.selected_epoch)
-        manifest.registered_model = tracking.log_policy_model(
+        manifest.registered_model = registry.log_policy_model(
             handle.mlflow_run_id,
             policy,
             config,

@@ -9,7 +9,6 @@ working directory.
 
 from __future__ import annotations
 
-import importlib.metadata
 import json
 import logging
 import os
@@ -22,21 +21,16 @@ import mlflow
 import numpy as np
 from mlflow import MlflowClient
 from mlflow.entities import Metric, Param
-from mlflow.exceptions import MlflowException
-from mlflow.models import infer_signature
 
-from gc_lib.agents import ALGORITHMS
 from gc_lib.comparison_report import ComparisonFiles
 from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
 from gc_lib.run_store import RunStore
 from schemas.config import CompareConfig, RunConfig
-from schemas.naming import experiment_name, registered_model_name
+from schemas.naming import experiment_name
 from schemas.results import EpochRecord, FinalTest, RunManifest
 
 for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
     logging.getLogger(_name).setLevel(logging.WARNING)
-
-POLICY_MODEL_CODE = Path(__file__).with_name("policy_model.py")
 
 
 def tracking_uri() -> str:
@@ -192,52 +186,6 @@ def log_comparison(compare: CompareConfig, files: ComparisonFiles) -> str:
             mlflow_client.log_artifact(run_id, str(figure), artifact_path="comparison")
     mlflow_client.set_terminated(run_id)
     return run_id
-
-
-def _requirements() -> list[str]:
-    names = ("stable-baselines3", "torch", "numpy", "gymnasium")
-    return [f"{name}=={importlib.metadata.version(name)}" for name in names]
-
-
-def log_policy_model(
-    run_id: str, policy_zip: Path, config: RunConfig, obs_example: np.ndarray, epoch: int
-) -> str:
-    """Log the policy of ``epoch`` as a pyfunc model and register a new version; returns its
-    models:/ URI."""
-    model = ALGORITHMS[config.agent.algorithm].load(policy_zip, device="cpu")
-    actions, _ = model.predict(obs_example, deterministic=True)
-    signature = infer_signature(obs_example, np.asarray(actions, dtype=np.float32))
-    mlflow.set_tracking_uri(tracking_uri())
-    # MLflow logs its validation of the input example at INFO; a normal run stays quiet.
-    pyfunc_logger = logging.getLogger("mlflow.pyfunc")
-    level = pyfunc_logger.level
-    pyfunc_logger.setLevel(logging.WARNING)
-    with mlflow.start_run(run_id=run_id):
-        info = mlflow.pyfunc.log_model(
-            name="policy",
-            python_model=str(POLICY_MODEL_CODE),
-            artifacts={"policy": str(policy_zip)},
-            model_config={"algorithm": config.agent.algorithm},
-            signature=signature,
-            input_example=obs_example,
-            pip_requirements=_requirements(),
-        )
-    pyfunc_logger.setLevel(level)
-    mlflow_client = client()
-    name = registered_model_name(config.benchmark, config.method)
-    try:
-        mlflow_client.get_registered_model(name)
-    except MlflowException:
-        mlflow_client.create_registered_model(
-            name, description=f"Policies trained by {config.method} on {config.benchmark}."
-        )
-    version = mlflow_client.create_model_version(
-        name,
-        source=info.model_uri,
-        run_id=run_id,
-        tags={"seed": str(config.seed), "preset": config.preset, "epoch": str(epoch)},
-    )
-    return f"models:/{name}/{version.version}"
 
 
 def load_registered_policy(model_uri: str) -> Callable[[np.ndarray], np.ndarray]:

@@ -1,0 +1,70 @@
+"""The failure archive in MLflow: experiment ``gcurriculum-<benchmark>-failure-archive``, one
+run per version (metric ``version``, ``size``; artifact ``archive.json``). The newest version is
+the archive; older ones stay readable, so every gate decision names the version it used."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from gc_lib.failure_archive import run_failures
+from gc_lib.run_store import RunStore
+from schemas.archive import DEFAULT_ARCHIVE_CAP, FailureArchive
+from schemas.naming import archive_experiment_name
+from tasks.tracking import client
+
+ARTIFACT = "archive.json"
+
+
+def _experiment(benchmark: str, create: bool) -> str | None:
+    mlflow_client = client()
+    name = archive_experiment_name(benchmark)
+    found = mlflow_client.get_experiment_by_name(name)
+    if found is not None:
+        return found.experiment_id
+    return mlflow_client.create_experiment(name) if create else None
+
+
+def load_archive(benchmark: str, cap: int = DEFAULT_ARCHIVE_CAP) -> FailureArchive:
+    """The newest version (an empty archive of version 0 before the first)."""
+    experiment = _experiment(benchmark, create=False)
+    if experiment is None:
+        return FailureArchive(benchmark=benchmark, cap=cap)  # type: ignore[arg-type]
+    runs = client().search_runs([experiment], order_by=["metrics.version DESC"], max_results=1)
+    if not runs:
+        return FailureArchive(benchmark=benchmark, cap=cap)  # type: ignore[arg-type]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = client().download_artifacts(runs[0].info.run_id, ARTIFACT, tmp)
+        archive = FailureArchive.model_validate_json(Path(path).read_text())
+    return archive.model_copy(update={"cap": cap})
+
+
+def save_archive(archive: FailureArchive, note: str) -> str:
+    """Log ``archive`` as a new version; the MLflow run id."""
+    mlflow_client = client()
+    experiment = _experiment(archive.benchmark, create=True)
+    assert experiment is not None
+    run = mlflow_client.create_run(
+        experiment,
+        run_name=f"archive-v{archive.version}",
+        tags={"benchmark": archive.benchmark, "version": str(archive.version), "note": note},
+    )
+    run_id = run.info.run_id
+    mlflow_client.log_metric(run_id, "version", archive.version)
+    mlflow_client.log_metric(run_id, "size", len(archive.entries))
+    mlflow_client.log_param(run_id, "cap", archive.cap)
+    mlflow_client.log_text(run_id, archive.model_dump_json(), ARTIFACT)
+    mlflow_client.set_terminated(run_id)
+    return run_id
+
+
+def add_runs(
+    benchmark: str, run_dirs: list[str | Path], cap: int = DEFAULT_ARCHIVE_CAP
+) -> FailureArchive:
+    """Add the failures of these runs to the benchmark's archive (a new version if any is new)."""
+    archive = load_archive(benchmark, cap)
+    entries = [e for d in run_dirs for e in run_failures(RunStore(d))]
+    updated = archive.add(entries)
+    if updated.version != archive.version:
+        save_archive(updated, note=", ".join(str(d) for d in run_dirs))
+    return updated

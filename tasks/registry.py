@@ -1,0 +1,187 @@
+"""The MLflow model registry: one registered model per benchmark and method, a version per
+finished run (its validation-selected policy), and the aliases of re-training.
+
+- ``champion``: the deployed policy; ``previous-champion``: the one it replaced (rollback).
+- A version carries tags ``seed``, ``preset``, ``epoch`` (the selected epoch), ``benchmark``,
+  and after a gate ``gate`` = ``promoted`` / ``rejected`` with the p-value.
+
+Registration is idempotent: a finished run registers one version, however often its last
+task is retried or resumed, and the version is linked to the logged model (``model_id``).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import logging
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import mlflow
+import numpy as np
+from mlflow.entities.model_registry import ModelVersion
+from mlflow.exceptions import MlflowException
+from mlflow.models import infer_signature
+
+from gc_lib.agents import ALGORITHMS, POLICY_FILE
+from schemas.config import RunConfig
+from schemas.naming import registered_model_name
+from tasks.tracking import client, tracking_uri
+
+POLICY_MODEL_CODE = Path(__file__).with_name("policy_model.py")
+CHAMPION = "champion"
+PREVIOUS = "previous-champion"
+
+
+class RegistryError(ValueError):
+    """An unknown model, version or alias (one-line message)."""
+
+
+def _requirements() -> list[str]:
+    names = ("stable-baselines3", "torch", "numpy", "gymnasium")
+    return [f"{name}=={importlib.metadata.version(name)}" for name in names]
+
+
+def _existing_version(name: str, run_id: str, epoch: int) -> ModelVersion | None:
+    try:
+        versions = client().search_model_versions(f"name = '{name}' and run_id = '{run_id}'")
+    except MlflowException:
+        return None
+    same = [v for v in versions if v.tags.get("epoch") == str(epoch)]
+    return same[0] if same else None
+
+
+def log_policy_model(
+    run_id: str, policy_zip: Path, config: RunConfig, obs_example: np.ndarray, epoch: int
+) -> str:
+    """Log the policy of ``epoch`` as a pyfunc model and register it (once); its models:/ URI."""
+    mlflow_client = client()
+    name = registered_model_name(config.benchmark, config.method)
+    existing = _existing_version(name, run_id, epoch)
+    if existing is not None:
+        return f"models:/{name}/{existing.version}"
+    model = ALGORITHMS[config.agent.algorithm].load(policy_zip, device="cpu")
+    actions, _ = model.predict(obs_example, deterministic=True)
+    signature = infer_signature(obs_example, np.asarray(actions, dtype=np.float32))
+    mlflow.set_tracking_uri(tracking_uri())
+    # MLflow logs its validation of the input example at INFO; a normal run stays quiet.
+    pyfunc_logger = logging.getLogger("mlflow.pyfunc")
+    level = pyfunc_logger.level
+    pyfunc_logger.setLevel(logging.WARNING)
+    try:
+        with mlflow.start_run(run_id=run_id):
+            info = mlflow.pyfunc.log_model(
+                name="policy",
+                python_model=str(POLICY_MODEL_CODE),
+                artifacts={"policy": str(policy_zip)},
+                model_config={"algorithm": config.agent.algorithm},
+                signature=signature,
+                input_example=obs_example,
+                pip_requirements=_requirements(),
+            )
+    finally:
+        pyfunc_logger.setLevel(level)
+    try:
+        mlflow_client.get_registered_model(name)
+    except MlflowException:
+        mlflow_client.create_registered_model(
+            name, description=f"Policies trained by {config.method} on {config.benchmark}."
+        )
+    version = mlflow_client.create_model_version(
+        name,
+        source=info.model_uri,
+        run_id=run_id,
+        model_id=info.model_id,
+        tags={
+            "seed": str(config.seed),
+            "preset": config.preset,
+            "epoch": str(epoch),
+            "benchmark": config.benchmark,
+        },
+    )
+    return f"models:/{name}/{version.version}"
+
+
+@dataclass(frozen=True)
+class VersionInfo:
+    name: str
+    version: str
+    run_id: str
+    benchmark: str
+    epoch: int
+    run_dir: str | None
+
+    @property
+    def uri(self) -> str:
+        return f"models:/{self.name}/{self.version}"
+
+
+def version_info(name: str, version: str) -> VersionInfo:
+    """A registered version and where its policy came from; `RegistryError` if unknown."""
+    mlflow_client = client()
+    try:
+        found = mlflow_client.get_model_version(name, version)
+    except MlflowException:
+        raise RegistryError(f"version: no version {version} of model {name!r}") from None
+    run = mlflow_client.get_run(found.run_id)
+    return VersionInfo(
+        name=name,
+        version=str(found.version),
+        run_id=found.run_id,
+        benchmark=found.tags.get("benchmark") or run.data.tags.get("benchmark", ""),
+        epoch=int(found.tags.get("epoch", "0")),
+        run_dir=run.data.tags.get("run_dir"),
+    )
+
+
+def alias_version(name: str, alias: str) -> VersionInfo | None:
+    """The version an alias points at, or None (no such model or alias)."""
+    try:
+        found = client().get_model_version_by_alias(name, alias)
+    except MlflowException:
+        return None
+    return version_info(name, str(found.version))
+
+
+def version_count(name: str) -> int:
+    try:
+        return len(client().search_model_versions(f"name = '{name}'"))
+    except MlflowException:
+        return 0
+
+
+def set_champion(name: str, version: str) -> VersionInfo | None:
+    """Point ``champion`` at ``version``; the former champion becomes ``previous-champion``.
+    Returns the former champion (None if there was none)."""
+    former = alias_version(name, CHAMPION)
+    mlflow_client = client()
+    if former is not None and former.version != version:
+        mlflow_client.set_registered_model_alias(name, PREVIOUS, former.version)
+    mlflow_client.set_registered_model_alias(name, CHAMPION, version)
+    return former
+
+
+def tag_version(name: str, version: str, tags: dict[str, str]) -> None:
+    mlflow_client = client()
+    for key, value in tags.items():
+        mlflow_client.set_model_version_tag(name, version, key, value)
+
+
+def policy_checkpoint(info: VersionInfo, scratch: Path) -> Path:
+    """A checkpoint directory of the version's policy: its run's epoch directory when it is
+    still on this machine (optimisers, and the replay buffer if kept), else the registered
+    policy file downloaded into ``scratch``."""
+    if info.run_dir is not None:
+        local = Path(info.run_dir) / "epochs" / f"{info.epoch:04d}"
+        if (local / POLICY_FILE).exists():
+            return local
+    mlflow.set_tracking_uri(tracking_uri())
+    target = scratch / f"{info.name}-{info.version}"
+    target.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        model_dir = Path(mlflow.artifacts.download_artifacts(artifact_uri=info.uri, dst_path=tmp))
+        zips = list(model_dir.rglob("*.zip"))
+        if not zips:
+            raise RegistryError(f"version: {info.uri} holds no policy file")
+        (target / POLICY_FILE).write_bytes(zips[0].read_bytes())
+    return target
