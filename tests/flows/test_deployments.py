@@ -1,6 +1,16 @@
-"""The training deployment carries the validated config as its default parameter."""
+"""Deployments: the served training deployment carries the validated config; prefect.yaml
+deploys train, compare and retrain to a process work pool, and a worker runs them."""
 
 from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from mlflow import MlflowClient
 
 from flows.deployments import training_deployment
 from schemas.config import RunConfig
@@ -16,3 +26,69 @@ def test_deployment_parameters_round_trip_and_schedule() -> None:
     schema = deployment._parameter_openapi_schema.model_dump()
     assert set(schema["properties"]) == {"config", "run_dir", "register_model"}
     assert set(deployment.tags) == {"lunar-lander", "base", "demo"}
+
+
+def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: Path) -> None:
+    """``prefect deploy --all`` against the test server, a process worker, two retrain runs
+    started through the API: the second waits for the first (concurrency limit 1)."""
+    from prefect import get_client
+    from prefect.deployments import run_deployment
+    from prefect.settings import PREFECT_API_URL
+
+    root = Path(__file__).resolve().parents[2]
+    env = {
+        **os.environ,
+        "PREFECT_API_URL": str(PREFECT_API_URL.value()),
+        "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}",
+    }
+    prefect = [sys.executable, "-m", "prefect"]
+    run = lambda *a: subprocess.run(  # noqa: E731
+        [*prefect, *a], cwd=root, env=env, capture_output=True, text=True, timeout=300
+    )
+    assert run("work-pool", "create", "gcurriculum-process", "--type", "process").returncode == 0
+    deployed = run("--no-prompt", "deploy", "--all")
+    assert deployed.returncode == 0, deployed.stdout + deployed.stderr
+    with get_client(sync_client=True) as client:
+        names = {d.name: d for d in client.read_deployments()}
+        assert set(names) == {"train", "compare", "retrain"}
+        retrain = names["retrain"]
+        assert retrain.global_concurrency_limit.limit == 1
+        assert retrain.schedules[0].schedule.timezone == "Europe/Berlin"
+    worker = subprocess.Popen(
+        [*prefect, "worker", "start", "--pool", "gcurriculum-process"],
+        cwd=root,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        params = {
+            "request": {
+                "benchmark": "lunar-lander",
+                "preset": "smoke",
+                "epochs": 1,
+                "runs_root": str(tmp_path / "runs"),
+            }
+        }
+        first = run_deployment("retrain/retrain", parameters=params, timeout=0)
+        second = run_deployment("retrain/retrain", parameters=params, timeout=0)
+        seen: set[tuple[str, str]] = set()
+        with get_client(sync_client=True) as client:
+            for _ in range(120):
+                a, b = (client.read_flow_run(r.id).state for r in (first, second))
+                seen.add((a.name, b.name))
+                if a.is_final() and b.is_final():
+                    break
+                time.sleep(2)
+        assert (a.name, b.name) == ("Completed", "Completed"), seen
+        waiting = {("Running", "AwaitingConcurrencySlot"), ("AwaitingConcurrencySlot", "Running")}
+        assert seen & waiting  # one waited while the other ran
+        assert not any(x == y == "Running" for x, y in seen)
+    finally:
+        os.killpg(worker.pid, signal.SIGTERM)
+        worker.wait(timeout=60)
+    client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    name = "gcurriculum-lunar-lander-gc"
+    assert str(client.get_model_version_by_alias(name, "champion").version) == "1"
+    assert client.get_model_version(name, "2").tags["gate"] == "rejected"
