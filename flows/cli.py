@@ -410,22 +410,45 @@ def serve(
     set_: Annotated[list[str] | None, typer.Option("--set")] = None,
     name: Annotated[str | None, typer.Option(help="Deployment name.")] = None,
     cron: Annotated[str | None, typer.Option(help='Schedule, e.g. "0 3 * * *".')] = None,
+    timezone: Annotated[str, typer.Option(help="Time zone of the schedule.")] = "UTC",
+    retrain: Annotated[
+        bool,
+        typer.Option(
+            "--retrain",
+            help="Serve the retrain flow (champion/challenger gate, one run at a time) instead "
+            "of plain training.",
+        ),
+    ] = False,
+    epochs: Annotated[int, typer.Option(help="--retrain: epochs per re-training.")] = 2,
 ) -> None:
-    """Serve the training flow as a Prefect deployment (runs on demand or on a schedule)."""
+    """Serve a Prefect deployment from this machine (runs on demand or on a schedule)."""
     try:
         overrides = parse_overrides(set_ or [])
         config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides)
         if cron is not None:
             from prefect.client.schemas.schedules import CronSchedule
 
-            CronSchedule(cron=cron)
+            CronSchedule(cron=cron, timezone=timezone)
+        if retrain:
+            from schemas.promotion import RetrainConfig
+
+            request = RetrainConfig(
+                benchmark=config.benchmark,
+                method=config.method,
+                preset=preset,
+                epochs=epochs,
+                overrides=overrides,
+            )
     except (ConfigError, UsageError) as error:
         raise fail(str(error)) from None
     except ValidationError as error:
-        raise fail(f"cron: {error.errors()[0]['msg']}") from None
-    from flows.deployments import serve_training
+        raise fail(format_validation_error(error)) from None
+    from flows.deployments import retrain_deployment, serve_deployment, training_deployment
 
-    serve_training(config, name, cron)
+    if retrain:
+        serve_deployment(retrain_deployment(request, name, cron, timezone))
+    else:
+        serve_deployment(training_deployment(config, name, cron))
 
 
 @app.command("config-reference")

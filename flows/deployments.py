@@ -1,4 +1,6 @@
-"""Prefect deployments of the training flow: served from this machine, optionally on a schedule.
+"""Prefect deployments served from this machine (no server or work pool needed): training, and
+re-training behind the promotion gate, optionally on a schedule. For a Prefect server and a
+worker, ``prefect.yaml`` at the root describes the same deployments (``prefect deploy --all``).
 
 ``gcurriculum serve --preset demo --cron "0 3 * * *"`` registers a deployment whose default
 parameters are the validated config, then serves it: runs triggered from the Prefect UI, the
@@ -13,7 +15,9 @@ from prefect import serve
 from prefect.deployments.runner import RunnerDeployment
 
 from flows.genetic_curriculum import genetic_curriculum
+from flows.retrain import retrain
 from schemas.config import RunConfig
+from schemas.promotion import RetrainConfig
 
 
 def training_deployment(
@@ -29,6 +33,29 @@ def training_deployment(
     )
 
 
-def serve_training(config: RunConfig, name: str | None = None, cron: str | None = None) -> None:
-    """Register and serve the deployment until interrupted."""
-    serve(training_deployment(config, name, cron))
+def retrain_deployment(
+    request: RetrainConfig, name: str | None = None, cron: str | None = None, timezone: str = "UTC"
+) -> RunnerDeployment:
+    """A deployment of the `retrain` flow; at most one run at a time (a run scheduled while one
+    still goes waits for it)."""
+    from prefect.client.schemas.objects import (
+        ConcurrencyLimitConfig,
+        ConcurrencyLimitStrategy,
+    )
+    from prefect.client.schemas.schedules import CronSchedule
+
+    return retrain.to_deployment(
+        name=name or f"retrain-{request.benchmark}-{request.method}",
+        parameters={"request": request.model_dump(mode="json")},
+        schedule=CronSchedule(cron=cron, timezone=timezone) if cron else None,
+        concurrency_limit=ConcurrencyLimitConfig(
+            limit=1, collision_strategy=ConcurrencyLimitStrategy.ENQUEUE
+        ),
+        tags=[request.benchmark, request.method, "retrain"],
+        description=f"Re-train {request.method} on {request.benchmark} behind the McNemar gate.",
+    )
+
+
+def serve_deployment(deployment: RunnerDeployment) -> None:
+    """Register and serve a deployment until interrupted."""
+    serve(deployment)

@@ -11,7 +11,7 @@ from gc_lib.failure_archive import run_failures
 from gc_lib.run_store import RunStore
 from schemas.archive import DEFAULT_ARCHIVE_CAP, FailureArchive
 from schemas.naming import archive_experiment_name
-from tasks.tracking import client
+from tasks.tracking import client, experiment_id
 
 ARTIFACT = "archive.json"
 
@@ -19,10 +19,11 @@ ARTIFACT = "archive.json"
 def _experiment(benchmark: str, create: bool) -> str | None:
     mlflow_client = client()
     name = archive_experiment_name(benchmark)
-    found = mlflow_client.get_experiment_by_name(name)
-    if found is not None:
-        return found.experiment_id
-    return mlflow_client.create_experiment(name) if create else None
+    if not create:
+        found = mlflow_client.get_experiment_by_name(name)
+        return None if found is None else found.experiment_id
+    note = f"Versions of the {benchmark} failure archive: one run each, archive.json."
+    return experiment_id(mlflow_client, name, note)
 
 
 def load_archive(benchmark: str, cap: int = DEFAULT_ARCHIVE_CAP) -> FailureArchive:

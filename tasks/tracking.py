@@ -42,11 +42,34 @@ def client() -> MlflowClient:
     return MlflowClient(tracking_uri=tracking_uri())
 
 
-def _experiment_id(mlflow_client: MlflowClient, benchmark: str) -> str:
-    """The benchmark's experiment, created on first use."""
-    name = experiment_name(benchmark)
+EXPERIMENT_KIND = ("mlflow.experimentKind", "custom_model_development")
+"""Tells MLflow 3's UI that the experiment holds training runs: it opens on the runs table,
+not on the GenAI tracing page."""
+NOTE = "mlflow.note.content"
+"""The description MLflow's UI shows first on an experiment or run page."""
+EXPERIMENT_NOTE = """Genetic Curriculum training runs, one per method x seed (run name
+`<method or variant>-seed<k>`). Per-epoch metrics have step = epoch: **failure_rate** (held-out
+test set) and **mean_reward** first; validation_failure_rate picks the registered epoch;
+final_test_failure_rate / selected_test_failure_rate are the last and the selected policy on
+the final test set. Comparison runs (tag kind=comparison) hold tables and figures as
+artifacts under comparison/."""
+
+
+def experiment_id(mlflow_client: MlflowClient, name: str, note: str = EXPERIMENT_NOTE) -> str:
+    """The experiment ``name``, created on first use, tagged as model training."""
     experiment = mlflow_client.get_experiment_by_name(name)
-    return experiment.experiment_id if experiment else mlflow_client.create_experiment(name)
+    if experiment is None:
+        return mlflow_client.create_experiment(
+            name, tags={EXPERIMENT_KIND[0]: EXPERIMENT_KIND[1], NOTE: note}
+        )
+    if experiment.tags.get(EXPERIMENT_KIND[0]) != EXPERIMENT_KIND[1]:
+        mlflow_client.set_experiment_tag(experiment.experiment_id, *EXPERIMENT_KIND)
+    return experiment.experiment_id
+
+
+def _experiment_id(mlflow_client: MlflowClient, benchmark: str) -> str:
+    """The benchmark's experiment."""
+    return experiment_id(mlflow_client, experiment_name(benchmark))
 
 
 def start_run(config: RunConfig, run_dir: Path) -> str:
@@ -135,10 +158,36 @@ def log_renders(run_id: str, epoch: int, gifs: list[Path]) -> None:
         mlflow_client.log_artifact(run_id, str(gif), artifact_path=f"renders/epoch_{epoch:04d}")
 
 
+def run_note(manifest: RunManifest) -> str:
+    """The run's description: its outcome first (failure rate and reward), then what it was."""
+    config = manifest.config
+    last = manifest.epochs[-1]
+    final = manifest.final_test.final if manifest.final_test else last.evaluation
+    lines = [
+        f"**{config.name}** on {config.benchmark}, seed {config.seed}, {config.preset} preset, "
+        f"{len(manifest.epochs)} epochs of {config.steps_per_epoch} steps.",
+        "",
+        "| policy | test failure rate | reward | scenarios |",
+        "|---|---:|---:|---:|",
+        f"| last epoch ({last.epoch}) | {100 * final.failure_rate:.2f} % ± "
+        f"{100 * final.failure_rate_stderr:.2f} | {final.mean_reward:.1f} ± "
+        f"{final.reward_stderr:.1f} | {final.episodes} |",
+    ]
+    if manifest.final_test is not None:
+        selected = manifest.final_test.selected
+        lines.append(
+            f"| selected on validation (epoch {manifest.final_test.selected_epoch}, registered) "
+            f"| {100 * selected.failure_rate:.2f} % ± {100 * selected.failure_rate_stderr:.2f} "
+            f"| {selected.mean_reward:.1f} ± {selected.reward_stderr:.1f} | {selected.episodes} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def log_results(run_id: str, manifest: RunManifest) -> None:
-    """The per-epoch table (Markdown + CSV) and the training-curve plot."""
+    """The run's description, the per-epoch table (Markdown + CSV) and the training curve."""
     mlflow_client = client()
     records = manifest.epochs
+    mlflow_client.set_tag(run_id, NOTE, run_note(manifest))
     mlflow_client.log_text(run_id, epochs_markdown(records), "results/epochs.md")
     mlflow_client.log_text(run_id, epochs_csv(records), "results/epochs.csv")
     with tempfile.TemporaryDirectory() as tmp:

@@ -92,3 +92,17 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     name = "gcurriculum-lunar-lander-gc"
     assert str(client.get_model_version_by_alias(name, "champion").version) == "1"
     assert client.get_model_version(name, "2").tags["gate"] == "rejected"
+
+
+def test_retrain_deployment_waits_its_turn_and_keeps_its_time_zone() -> None:
+    from flows.deployments import retrain_deployment
+    from schemas.promotion import RetrainConfig
+
+    request = RetrainConfig(benchmark="hopper", preset="smoke", epochs=3)
+    deployment = retrain_deployment(request, cron="30 2 * * *", timezone="America/New_York")
+    assert deployment.name == "retrain-hopper-gc"
+    assert RetrainConfig.model_validate(deployment.parameters["request"]) == request
+    schedule = deployment.schedules[0].schedule
+    assert (schedule.cron, schedule.timezone) == ("30 2 * * *", "America/New_York")
+    assert deployment.concurrency_limit == 1
+    assert deployment.concurrency_options.collision_strategy == "ENQUEUE"

@@ -53,6 +53,8 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
 
     experiment = client.get_experiment_by_name("gcurriculum-lunar-lander")
     assert experiment is not None and summary.experiment_name == experiment.name
+    # MLflow's UI opens a model-training experiment on its runs, not on GenAI traces
+    assert experiment.tags["mlflow.experimentKind"] == "custom_model_development"
     run = client.get_run(summary.mlflow_run_id)
     assert run.info.status == "FINISHED" and run.info.experiment_id == experiment.experiment_id
     assert run.data.params.items() >= config.flat_params().items()
@@ -97,6 +99,9 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
 
     final_test = manifest.final_test
     assert final_test is not None and final_test.scenarios == config.final_test_set_size == 8
+    note = client.get_run(run.info.run_id).data.tags["mlflow.note.content"]
+    assert note.startswith("**gc** on lunar-lander, seed 3") and "| test failure rate |" in note
+    assert f"{100 * final_test.selected.failure_rate:.2f} %" in note
     assert final_test.selected_epoch == manifest.selected_epoch
     metrics = run.data.metrics
     assert metrics["final_test_failure_rate"] == final_test.final.failure_rate
