@@ -122,10 +122,22 @@ def compare(
     directory: Annotated[
         Path | None, typer.Option("--dir", help="Comparison directory; an existing one resumes.")
     ] = None,
+    workers: Annotated[
+        int,
+        typer.Option(
+            min=1,
+            help="Runs at a time: worker processes of a local Dask cluster (default: one per "
+            "core); 1 trains them one after the other.",
+        ),
+    ] = os.cpu_count() or 1,
+    address: Annotated[
+        str | None, typer.Option(help="Run on an existing Dask scheduler, e.g. tcp://host:8786.")
+    ] = None,
 ) -> None:
     """Train methods (or variants) × seeds with one preset; print and log the paper's tables.
 
-    Several processes can share one --dir (one per core): each trains the runs no other holds.
+    Runs go to a local Dask cluster, one single-threaded worker per core (or --address);
+    several processes can also share one --dir: each trains the runs no other holds.
     """
     from schemas.config import CompareConfig
 
@@ -157,13 +169,25 @@ def compare(
 
     where = str(directory) if directory else default_compare_dir(spec)
     again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
+    from tasks.tracking import tracking_uri
+    from tasks.tracking_server import is_sqlite
+
+    if address is not None and is_sqlite(tracking_uri()):
+        raise fail(
+            "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
+            "server, not a SQLite file"
+        )
     with interruptible(f"finished runs and committed epochs are kept in {where}", again):
-        summary = compare_methods(spec, where)
+        summary = compare_methods(spec, where, workers, address)
     from gc_lib.comparison import ablation_markdown, results_markdown
 
     out.print(results_markdown(summary.rows, summary.benchmark), highlight=False)
     out.print(ablation_markdown(summary.rows), highlight=False)
     out.print(f"comparison MLflow run id {summary.mlflow_run_id}", highlight=False)
+    for failure in summary.failed:
+        err.print(f"run {failure.run_dir} failed: {failure.error}", highlight=False)
+    if summary.failed:
+        raise typer.Exit(code=1)
 
 
 @app.command()

@@ -12,20 +12,23 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
 
 from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
 from prefect.cache_policies import NO_CACHE
+from prefect_dask import DaskTaskRunner
 
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.comparison_report import write_comparison
 from gc_lib.run_store import RunDirBusy, RunStore
 from schemas.config import CompareConfig, RunConfig
 from schemas.presets import ConfigError, build_config
-from schemas.results import ComparisonSummary, RunSummary
+from schemas.results import ComparisonSummary, FailedRun, RunSummary
 from tasks import tracking
+from tasks.tracking_server import is_sqlite, serving
 
 
 def run_configs(compare: CompareConfig) -> list[RunConfig]:
@@ -64,7 +67,9 @@ def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> st
 
 
 @task(name="tabulate-comparison", cache_policy=NO_CACHE)
-def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> ComparisonSummary:
+def tabulate(
+    compare: CompareConfig, runs: list[RunSummary], directory: str, failed: list[FailedRun]
+) -> ComparisonSummary:
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
     files = write_comparison(runs, compare.labels(), Path(directory), title)
     run_id = tracking.log_comparison(compare, files)
@@ -81,39 +86,128 @@ def tabulate(compare: CompareConfig, runs: list[RunSummary], directory: str) -> 
         mlflow_run_id=run_id,
         rows=files.rows,
         runs=runs,
+        failed=failed,
     )
 
 
+@task(name="train-run", cache_policy=NO_CACHE)
+def train_run(config: RunConfig, run_dir: str) -> RunSummary:
+    """One run of the grid, on a Dask worker process (single-threaded torch)."""
+    import torch
+
+    # Imported here: the flow object, pickled to a Dask worker with the module globals of its
+    # caller, could not resolve its parameter types (pydantic "not fully defined").
+    from flows.genetic_curriculum import genetic_curriculum
+
+    torch.set_num_threads(1)
+    return genetic_curriculum(config, run_dir, False)
+
+
+def dask_runner(workers: int, address: str | None) -> DaskTaskRunner:
+    """An existing Dask scheduler (``address``), or a local cluster of ``workers`` processes
+    with one thread each (the runs are single-threaded; processes, not threads, use cores)."""
+    if address is not None:
+        return DaskTaskRunner(address=address)
+    return DaskTaskRunner(
+        cluster_kwargs={"n_workers": workers, "threads_per_worker": 1, "processes": True}
+    )
+
+
+@flow(name="run-grid", log_prints=False)
+def run_grid(
+    configs: list[RunConfig], run_dirs: list[str]
+) -> tuple[dict[int, RunSummary], list[FailedRun], list[int]]:
+    """Every run as a task on the flow's task runner: (finished by index, failed, busy)."""
+    futures = [train_run.submit(c, d) for c, d in zip(configs, run_dirs, strict=True)]
+    done: dict[int, RunSummary] = {}
+    failed: list[FailedRun] = []
+    busy: list[int] = []
+    for index, future in enumerate(futures):
+        future.wait()
+        state = future.state
+        if state.is_completed():
+            done[index] = future.result()
+            continue
+        error = state.result(raise_on_failure=False)
+        if isinstance(error, RunDirBusy):
+            busy.append(index)
+        else:
+            failed.append(FailedRun(run_dir=run_dirs[index], error=_one_line(error)))
+    return done, failed, busy
+
+
+def _one_line(error: object) -> str:
+    text = str(error).strip()
+    first = text.splitlines()[0] if text else ""
+    return f"{type(error).__name__}: {first}" if first else type(error).__name__
+
+
+def _serial(
+    configs: list[RunConfig], run_dirs: list[str]
+) -> tuple[dict[int, RunSummary], list[FailedRun], list[int]]:
+    """The runs one after the other in this process; one that fails does not stop the others."""
+    done: dict[int, RunSummary] = {}
+    failed: list[FailedRun] = []
+    busy: list[int] = []
+    for index, (config, run_dir) in enumerate(zip(configs, run_dirs, strict=True)):
+        try:
+            RunStore(run_dir).check_free()
+            done[index] = genetic_curriculum(config, run_dir, False)
+        except RunDirBusy:
+            busy.append(index)
+        except Exception as error:  # a run's failure is reported, the grid goes on
+            failed.append(FailedRun(run_dir=run_dir, error=_one_line(error)))
+    return done, failed, busy
+
+
 @flow(name="compare-methods", log_prints=False)
-def compare_methods(compare: CompareConfig, directory: str | None = None) -> ComparisonSummary:
+def compare_methods(
+    compare: CompareConfig,
+    directory: str | None = None,
+    workers: int = 1,
+    address: str | None = None,
+) -> ComparisonSummary:
     """Train every row × seed of ``compare`` and tabulate them.
 
     Args:
         compare: Benchmark, methods and variants, number of seeds, preset and overrides.
         directory: Where the runs live (``<label>-seed<k>`` each); an existing one resumes.
+        workers: Runs at a time. 1: one after the other in this process; more: on Prefect's
+            Dask task runner, a local cluster of that many single-threaded worker processes.
+        address: A Dask scheduler (``tcp://host:8786``) to run on instead of a local cluster.
 
-    Several processes may share ``directory``: each trains the runs no other process holds,
-    in the comparison's order, then waits for the ones still held elsewhere.
+    With several workers and a SQLite tracking URI (the default ``mlflow.db``), a local MLflow
+    tracking server over that database takes every write (`tasks.tracking_server`). A run that
+    fails is reported and left out of the tables; the others go on. Several processes may share
+    ``directory``: a run another process holds is waited for, then reused.
     """
     directory = directory or default_compare_dir(compare)
     Path(directory).mkdir(parents=True, exist_ok=True)
     logger = get_run_logger()
     configs = run_configs(compare)
-    done: dict[int, RunSummary] = {}
-    while len(done) < len(configs):
-        busy = []
-        for index, config in enumerate(configs):
-            if index in done:
-                continue
-            run_dir = run_dir_of(directory, config)
-            try:
-                RunStore(run_dir).check_free()
-                done[index] = genetic_curriculum(config, str(run_dir), False)
-            except RunDirBusy:
-                busy.append(run_dir)
-        if busy:
-            # Another `gcurriculum compare` on this directory is training these runs: wait for
-            # the first to be let go, then look again (it is reused once finished).
-            logger.info("%d run(s) are being trained by another process; waiting", len(busy))
-            RunStore(busy[0]).check_free(wait=True)
-    return tabulate(compare, [done[i] for i in range(len(configs))], directory)
+    run_dirs = [str(run_dir_of(directory, c)) for c in configs]
+    parallel = workers > 1 or address is not None
+    if address is not None and is_sqlite(tracking.tracking_uri()):
+        raise ValueError(
+            "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
+            "server, not a SQLite file"
+        )
+    with serving(Path(directory)) if parallel else nullcontext():
+        if parallel:
+            grid = run_grid.with_options(task_runner=dask_runner(workers, address))
+            done, failed, busy = grid(configs, run_dirs)
+        else:
+            done, failed, busy = _serial(configs, run_dirs)
+        for index in busy:
+            # Another `gcurriculum compare` on this directory holds this run: wait for it to
+            # let go, then take the run as it left it.
+            logger.info("%s is being trained by another process; waiting", run_dirs[index])
+            store = RunStore(run_dirs[index])
+            store.check_free(wait=True)
+            done[index] = store.summary()
+        for failure in failed:
+            logger.error("run %s failed: %s", failure.run_dir, failure.error)
+        runs = [done[i] for i in range(len(configs)) if i in done]
+        if not runs:
+            raise RuntimeError(f"every run of the comparison failed (first: {failed[0].error})")
+        return tabulate(compare, runs, directory, failed)

@@ -278,6 +278,13 @@ class MethodResult(_Record):
     stderr_over: str = Field(description="'seeds' or 'test set'.")
 
 
+class FailedRun(_Record):
+    """A run of a comparison that raised; the others went on without it."""
+
+    run_dir: str
+    error: str = Field(description="The error, in one line.")
+
+
 class ComparisonSummary(_Record):
     """What a comparison of methods returns."""
 
@@ -286,3 +293,4 @@ class ComparisonSummary(_Record):
     mlflow_run_id: str
     rows: list[MethodResult]
     runs: list[RunSummary]
+    failed: list[FailedRun] = Field(default_factory=list)

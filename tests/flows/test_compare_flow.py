@@ -81,3 +81,42 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     again = compare_methods(spec, str(directory))  # resume: nothing is retrained
     assert [r.mlflow_run_id for r in again.runs] == [r.mlflow_run_id for r in summary.runs]
     assert [r.epochs for r in again.runs] == [r.epochs for r in summary.runs]
+
+
+def test_two_dask_workers_give_the_serial_table_and_a_failing_run_does_not_stop_it(
+    mlflow_store: Path,
+) -> None:
+    """The same grid on a local Dask cluster of 2 processes (through a local tracking server
+    over the SQLite store) and serially: the same rows. A run whose config cannot train fails
+    alone."""
+    spec = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base"],
+        variants=[
+            Variant(label="gc-generation", method="gc", overrides={"ga.consumption": "generation"})
+        ],
+        seeds=1,
+        preset="smoke",
+        overrides={"epochs": 1},
+    )
+    parallel = compare_methods(spec, str(mlflow_store / "parallel"), workers=2)
+    serial = compare_methods(spec, str(mlflow_store / "serial"), workers=1)
+    strip = lambda rows: [r.model_dump(exclude={"run_ids"}) for r in rows]  # noqa: E731
+    assert strip(parallel.rows) == strip(serial.rows) and parallel.failed == []
+    assert len({r.mlflow_run_id for r in parallel.runs + serial.runs}) == 4
+    client = MlflowClient(tracking_uri())  # the server wrote into the same SQLite store
+    for run in parallel.runs:
+        assert client.get_run(run.mlflow_run_id).info.status == "FINISHED"
+
+    broken = spec.model_copy(
+        update={
+            "variants": [
+                *spec.variants,
+                Variant(label="bad", method="gc", overrides={"init_from": "/no/such/dir"}),
+            ]
+        }
+    )
+    summary = compare_methods(broken, str(mlflow_store / "broken"), workers=2)
+    assert [r.label for r in summary.rows] == ["base", "gc-generation"]
+    assert len(summary.failed) == 1 and summary.failed[0].run_dir.endswith("bad-seed0")
+    assert "init_from: no policy.zip in /no/such/dir" in summary.failed[0].error
