@@ -204,7 +204,9 @@ def generate_curriculum(
     and mutation switches give the NoCrossover / NoMutation ablations. ``episode_steps`` (the
     epoch's training steps, for ``ga.consumption="sized"``) caps the curriculum at the number
     of episodes the epoch is expected to play (`sized_target`). ``initial`` genomes open the
-    first population (``ga.seed_population``), random ones fill it up. With ``learnability``
+    first population (``ga.seed_population``), random ones fill it up. The search runs at least
+    ``ga.min_iterations`` iterations; ``ga.prefer="latest"`` fills the curriculum from the
+    newest iterations' failures instead of the first found. With ``learnability``
     (``ga.selection="learnability"``) the search collects ``learnability_pool`` times the
     target, and keeps the failures of highest ``p (1 - p)``.
     """
@@ -227,6 +229,7 @@ def generate_curriculum(
     population = list(initial[: config.population_size])
     population += [random_genome() for _ in range(config.population_size - len(population))]
     found: list[EpisodeResult] = []
+    batches: list[list[EpisodeResult]] = []
     rates: list[float] = []
     episodes = 0
     iteration = 0
@@ -236,6 +239,7 @@ def generate_curriculum(
         failures = [r for r in results if r.failed]
         rates.append(len(failures) / len(results))
         found.extend(failures)
+        batches.append(failures)
         target, search = wanted(found)
         if on_iteration is not None:
             on_iteration(
@@ -248,7 +252,8 @@ def generate_curriculum(
                     curriculum_target=search,
                 )
             )
-        if len(found) >= search or iteration == config.max_iterations:
+        enough = len(found) >= search and iteration >= config.min_iterations
+        if enough or iteration == config.max_iterations:
             break
         if breed:
             parents = [r.realised if config.breed_on == "realised" else r.genome for r in failures]
@@ -265,7 +270,12 @@ def generate_curriculum(
         else:
             population = [random_genome() for _ in range(config.population_size)]
     target, search = wanted(found)
-    kept = found[:search]
+    if config.prefer == "latest":  # the newest iterations' failures, kept in generation order
+        position = {id(r): i for i, r in enumerate(found)}
+        newest = [r for batch in reversed(batches) for r in batch][:search]
+        kept = sorted(newest, key=lambda r: position[id(r)])
+    else:
+        kept = found[:search]
     extra: dict[str, float] = {"curriculum_target": float(target)}
     if learnability is not None and kept:
         success = learnability([r.realised for r in kept])

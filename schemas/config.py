@@ -33,6 +33,7 @@ ParentSelection = Literal["shorter", "literal", "uniform"]
 Consumption = Literal["generation", "shuffled", "sized"]
 BreedOn = Literal["realised", "raw"]
 CurriculumSelection = Literal["found", "learnability"]
+CurriculumPreference = Literal["first", "latest"]
 LABEL_PATTERN = r"^[a-z0-9][a-z0-9._+-]*$"
 
 
@@ -127,6 +128,19 @@ class GAConfig(_Strict):
         description="Share of training episodes that play a fresh random scenario instead of "
         "the next curriculum scenario (as prioritized level replay mixes new levels in); 0: "
         "the paper's method.",
+    )
+    min_iterations: int = Field(
+        1,
+        ge=1,
+        description="GA iterations run even when the first ones already fill the curriculum "
+        "(1: stop as soon as it is full, the paper's). With more, bred populations are "
+        "searched too; see prefer.",
+    )
+    prefer: CurriculumPreference = Field(
+        "first",
+        description="Which failures make the curriculum when the search found more: 'first' "
+        "(in the order found, the paper's: the first population's come first) or 'latest' "
+        "(the last iterations' first: what crossover and mutation produced).",
     )
     seed_population: bool = Field(
         False,

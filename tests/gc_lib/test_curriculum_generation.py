@@ -152,3 +152,25 @@ def test_success_probabilities_of_a_stochastic_rollout(lander_heuristic, engines
     landed = [r.failed for r in pool.run(genomes, lander_heuristic)]
     lands = success_probabilities(pool, lander_heuristic, genomes, 3, np.random.default_rng(0))
     assert lands == [0.0 if failed else 1.0 for failed in landed] and sum(lands) >= 5
+
+
+def test_latest_preference_trains_on_what_breeding_produced() -> None:
+    """At least 3 iterations, curriculum filled from the newest failures: none of them is a
+    failure of the random first population (with 'first', all of them are)."""
+    from tests.gc_lib.test_methods import weak_lander
+
+    base = GAConfig(population_size=60, curriculum_size=6, max_iterations=3, min_iterations=3)
+    pool = RolloutPool("lunar-lander", 60)
+    first = generate_curriculum(pool, weak_lander, base, np.random.default_rng(5))
+    latest = generate_curriculum(
+        pool, weak_lander, base.model_copy(update={"prefer": "latest"}), np.random.default_rng(5)
+    )
+    assert first.stats.iterations == latest.stats.iterations == 3  # min_iterations holds
+    sampler, rng = ScenarioSampler("lunar-lander"), np.random.default_rng(5)
+    initial = {sampler.random(rng) for _ in range(60)}
+    assert all(g in initial for g in first.genomes)
+    assert not any(g in initial for g in latest.genomes) and len(latest.genomes) == 6
+    stopped = generate_curriculum(
+        pool, weak_lander, base.model_copy(update={"min_iterations": 1}), np.random.default_rng(5)
+    )
+    assert stopped.stats.iterations == 1 and stopped.genomes == first.genomes
