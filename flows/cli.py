@@ -16,6 +16,7 @@ from pydantic import ValidationError
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
 from flows.cli_retrain import register_retrain_commands
+from flows.cli_stack import register_stack_commands
 from flows.cli_support import UsageError, fail, interruptible, parse_overrides
 from flows.console import err, evaluation_table, out, print_summary, replay_table
 from schemas import BENCHMARK_IDS
@@ -484,6 +485,7 @@ def config_reference_command() -> None:
 
 
 register_retrain_commands(app)
+register_stack_commands(app)
 
 
 def main() -> None:
