@@ -7,6 +7,7 @@ and exits with code 2, with nothing written to MLflow or the run directory.
 from __future__ import annotations
 
 import os
+import sys
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -71,22 +72,90 @@ def train(
         Path | None, typer.Option(help="Run directory (default: a new one under runs/).")
     ] = None,
     register: Annotated[bool, typer.Option(help="Register the final policy in MLflow.")] = True,
+    env_id: Annotated[
+        str | None,
+        typer.Option(
+            help="Train on this gymnasium environment instead of a built-in benchmark, e.g. "
+            "Pendulum-v1 or my_package:MyEnv-v0: its scenario is what it draws from np_random."
+        ),
+    ] = None,
+    failure: Annotated[
+        str | None,
+        typer.Option(
+            help="--env-id: when an episode fails: terminated (default), return_below=R, "
+            "info=KEY or function=module:fn, optionally ,timeout=failure."
+        ),
+    ] = None,
 ) -> None:
     """Train one (method, seed) run; progress per epoch and GA iteration, then a result table."""
     try:
         overrides = parse_overrides(set_ or [])
         if epochs is not None:
             overrides["epochs"] = epochs
+        if failure is not None and env_id is None:
+            raise UsageError("failure: only with --env-id (built-in benchmarks define their own)")
+        if env_id is not None:
+            benchmark = env_id
+            if failure is not None:
+                overrides["env.failure"] = _parse_failure(failure)
         config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides)
         if run_dir is not None and (run_dir / "manifest.json").exists():
             raise UsageError(
                 f"run_dir: {run_dir} already holds a run; use `gcurriculum resume {run_dir}`"
             )
+        _check_environment(config)
     except (ConfigError, UsageError) as error:
         raise fail(str(error)) from None
     from flows.genetic_curriculum import default_run_dir
 
     _run_training(config, str(run_dir) if run_dir else default_run_dir(config), register)
+
+
+def _parse_failure(text: str) -> dict[str, Any]:
+    from schemas.config import FailureSpec
+
+    try:
+        return FailureSpec.parse(text).model_dump()
+    except ValidationError as error:
+        raise UsageError(f"failure: {format_validation_error(error)}") from None
+    except ValueError as error:
+        raise UsageError(f"failure: {error}") from None
+
+
+def _check_environment(config: RunConfig) -> None:
+    """A gymnasium environment: it can be made, its failure function imported, and the base
+    algorithm (SAC / TD3) can act in it (a Box action space)."""
+    from schemas.benchmark import is_builtin
+
+    if is_builtin(config.benchmark):
+        return
+    import gymnasium as gym
+
+    from gc_lib.benchmarks import make_env
+    from gc_lib.training import env_kwargs
+
+    try:
+        env = make_env(config.benchmark, **env_kwargs(config))
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    space = env.action_space
+    env.close()
+    if not isinstance(space, gym.spaces.Box):
+        raise UsageError(
+            f"env_id: {config.benchmark} has a {type(space).__name__} action space; the base "
+            f"algorithms ({config.agent.algorithm.upper()}, SAC / TD3) need a Box"
+        )
+
+
+def _import_from_working_directory() -> None:
+    """Let ``my_envs.windy:WindyCart-v0`` and ``function=my_envs.windy:fn`` name a module in the
+    working directory, as ``python -m`` would, here and in the worker processes."""
+    cwd = os.getcwd()
+    if cwd not in sys.path:
+        sys.path.insert(0, cwd)
+    paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
+    if cwd not in paths:
+        os.environ["PYTHONPATH"] = os.pathsep.join([cwd, *filter(None, paths)])
 
 
 def _read_spec(path: Path) -> dict[str, Any]:
@@ -247,10 +316,14 @@ def _load_policy(
     from gc_lib.policy_source import LoadedPolicy, check_fits, load_checkpoint
 
     if model_uri is not None:
+        from gc_lib.training import env_kwargs_of_record
         from tasks.tracking import load_registered_policy
 
-        predict = load_registered_policy(model_uri)
-        loaded = LoadedPolicy(predict, benchmark or benchmark_of_model(model_uri), None)
+        predict, model_config = load_registered_policy(model_uri)
+        options = env_kwargs_of_record(model_config.get("environment"))
+        steps = options.pop("max_episode_steps", None)
+        trained_on = model_config.get("benchmark") or benchmark_of_model(model_uri)
+        loaded = LoadedPolicy(predict, benchmark or trained_on, steps, options)
     else:
         assert checkpoint is not None
         loaded = load_checkpoint(checkpoint, benchmark)
@@ -299,17 +372,18 @@ def evaluate(
 
     torch.set_num_threads(1)
     bench = loaded.benchmark or "lunar-lander"
-    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS[bench]
+    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS.get(bench)
+    options = {**loaded.env_options, **({"max_episode_steps": steps} if steps else {})}
     scenarios = held_out_scenarios(bench, episodes)
     with (
-        RolloutPool(bench, min(envs, episodes), max_episode_steps=steps) as pool,
+        RolloutPool(bench, min(envs, episodes), **options) as pool,
         err.status(f"evaluating on {episodes} held-out {bench} scenarios..."),
     ):
         result = summarize(pool.run(scenarios, loaded.policy))
     if as_json:
         out.print_json(result.model_dump_json())
         return
-    out.print(evaluation_table(result, bench, steps))
+    out.print(evaluation_table(result, bench, steps or pool.envs[0].max_episode_steps))
 
 
 @app.command()
@@ -340,9 +414,15 @@ def replay(
         raise fail(str(error)) from None
     from gc_lib.replay import RenderError, replay_genome
 
-    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS[genome.benchmark]
+    steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS.get(genome.benchmark)
     try:
-        result = replay_genome(genome, loaded.policy, max_episode_steps=steps, render_to=render)
+        result = replay_genome(
+            genome,
+            loaded.policy,
+            max_episode_steps=steps,
+            render_to=render,
+            env_options=loaded.env_options,
+        )
     except RenderError as error:
         raise fail(f"render: {error}") from None
     out.print(
@@ -489,6 +569,7 @@ register_stack_commands(app)
 
 
 def main() -> None:
+    _import_from_working_directory()
     app()
 
 

@@ -24,7 +24,9 @@ from prefect_dask import DaskTaskRunner
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.comparison_report import write_comparison
 from gc_lib.run_store import RunDirBusy, RunStore
+from schemas.benchmark import slug
 from schemas.config import CompareConfig, RunConfig
+from schemas.naming import artifact_key
 from schemas.presets import ConfigError, build_config
 from schemas.results import ComparisonSummary, FailedRun, RunSummary
 from tasks import tracking
@@ -63,7 +65,7 @@ def run_dir_of(directory: str | Path, config: RunConfig) -> Path:
 
 def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> str:
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    return str(Path(root) / compare.benchmark / f"compare-{compare.preset}-{stamp}")
+    return str(Path(root) / slug(compare.benchmark) / f"compare-{compare.preset}-{stamp}")
 
 
 @task(name="tabulate-comparison", cache_policy=NO_CACHE)
@@ -78,7 +80,9 @@ def tabulate(
         table=[row.model_dump(exclude={"run_ids"}) for row in files.rows],
         description=f"Reward and failure rate per method ({title})",
     )
-    create_markdown_artifact(key=f"{compare.benchmark}-comparison-tables", markdown=files.tables_md)
+    create_markdown_artifact(
+        key=artifact_key(f"{compare.benchmark}-comparison-tables"), markdown=files.tables_md
+    )
     get_run_logger().info("comparison logged to MLflow run %s", run_id)
     return ComparisonSummary(
         benchmark=compare.benchmark,

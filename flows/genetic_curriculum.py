@@ -16,6 +16,7 @@ from prefect import flow
 from prefect.exceptions import TerminationSignal
 
 from gc_lib.run_store import RunStore
+from schemas.benchmark import slug
 from schemas.config import RunConfig
 from schemas.presets import build_config
 from schemas.results import RunSummary
@@ -32,7 +33,7 @@ from tasks.stages import (
 
 def default_run_dir(config: RunConfig, root: str | Path = "runs") -> str:
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    return str(Path(root) / config.benchmark / f"{config.method}-seed{config.seed}-{stamp}")
+    return str(Path(root) / slug(config.benchmark) / f"{config.method}-seed{config.seed}-{stamp}")
 
 
 @flow(name="genetic-curriculum", log_prints=False)

@@ -16,6 +16,10 @@ _DEFAULTS = {
     "PREFECT_SERVER_ANALYTICS_ENABLED": "false",
     "PREFECT_SERVER_LOGGING_LEVEL": "WARNING",
     "PREFECT_LOGGING_LOG_PRINTS": "false",
+    # pygame renders rgb_array frames without a display; SDL would still look for one and
+    # print "XDG_RUNTIME_DIR is invalid" on headless machines
+    "SDL_VIDEODRIVER": "dummy",
+    "SDL_AUDIODRIVER": "dummy",
 }
 _BANNERS = ("Starting temporary server", "Stopping temporary server")
 

@@ -21,14 +21,17 @@ from __future__ import annotations
 
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
 
 from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.training import env_kwargs
 from schemas.archive import FailureArchive
-from schemas.naming import registered_model_name
+from schemas.benchmark import slug
+from schemas.naming import artifact_key, registered_model_name
 from schemas.presets import build_config
 from schemas.promotion import GateDecision, RetrainConfig, RetrainResult
 from tasks import archive_store, registry
@@ -51,18 +54,18 @@ def gate_task(
     challenger_uri: str,
     archive: FailureArchive,
     test_size: int,
-    max_episode_steps: int,
+    env_options: dict[str, Any],
 ) -> GateDecision:
     name = registered_model_name(request.benchmark, request.method)
     champion = registry.version_info(name, champion_version)
     challenger = registry.version_info(name, challenger_uri.rsplit("/", 1)[1])
     scenarios = paired_scenarios(request.benchmark, test_size, archive)
-    decision = evaluate_pair(champion, challenger, scenarios, request.gate, max_episode_steps)
+    decision = evaluate_pair(champion, challenger, scenarios, request.gate, env_options)
     if decision.promote:
         registry.set_champion(name, challenger.version)
     record_decision(decision, champion, challenger)
     create_markdown_artifact(
-        key=f"retrain-{request.benchmark}-{request.method}",
+        key=artifact_key(f"retrain-{request.benchmark}-{request.method}"),
         markdown=decision.markdown(champion.uri, challenger.uri),
         description="Promotion gate: champion vs challenger",
     )
@@ -91,7 +94,7 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
     name = registered_model_name(request.benchmark, request.method)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = run_dir or str(
-        Path(request.runs_root) / request.benchmark / f"retrain-{request.method}-{stamp}"
+        Path(request.runs_root) / slug(request.benchmark) / f"retrain-{request.method}-{stamp}"
     )
     champion_version, checkpoint = champion_checkpoint(name, str(Path(run_dir) / "champion"))
     overrides = {**request.overrides, "epochs": request.epochs, "init_from": checkpoint}
@@ -117,7 +120,7 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
             summary.model_uri,
             archive,
             test_size,
-            config.max_episode_steps,
+            env_kwargs(config),
         )
     archive_version = update_archive(request, run_dir)
     after = registry.alias_version(name, registry.CHAMPION)

@@ -7,8 +7,9 @@ Every problem is a `PolicySourceError` with a one-line message naming the option
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from gc_lib.agents import POLICY_FILE, load_policy_file
 from gc_lib.benchmarks import make_env
 from gc_lib.policies import Policy, SB3Policy
 from gc_lib.run_store import RunDirError, RunStore
+from gc_lib.training import env_kwargs
 
 
 class PolicySourceError(ValueError):
@@ -29,12 +31,16 @@ class LoadedPolicy:
     """The benchmark the source says it was trained on (None: unknown)."""
     max_episode_steps: int | None
     """The run's step budget (None: unknown, use the benchmark's)."""
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """What the run's environments were made with besides the budget (a gymnasium
+    environment's failure spec and scenario steps)."""
 
 
 def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPolicy:
     """The policy of a run directory (its validation-selected epoch), an epoch directory or a
     policy file; ``benchmark`` overrides the run's."""
     max_steps = None
+    options: dict[str, Any] = {}
     if checkpoint.is_dir() and (checkpoint / "manifest.json").exists():
         store = RunStore(checkpoint)
         try:
@@ -43,6 +49,7 @@ def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPol
             raise PolicySourceError(f"checkpoint: {error}") from None
         benchmark = benchmark or manifest.config.benchmark
         max_steps = manifest.config.max_episode_steps
+        options = {k: v for k, v in env_kwargs(manifest.config).items() if k != "max_episode_steps"}
         checkpoint = store.policy_path(manifest.selected_epoch if manifest.epochs else 0)
     elif checkpoint.is_dir():
         checkpoint = checkpoint / POLICY_FILE
@@ -52,13 +59,16 @@ def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPol
         model = load_policy_file(checkpoint)
     except ValueError as error:
         raise PolicySourceError(f"checkpoint: {error}") from None
-    return LoadedPolicy(SB3Policy(model), benchmark, max_steps)
+    return LoadedPolicy(SB3Policy(model), benchmark, max_steps, options)
 
 
 def check_fits(policy: Policy, benchmark: str, source: str) -> None:
     """One action on the benchmark's first observation: a policy of another benchmark (other
     observation or action shapes) fails here, in one line, instead of deep in a rollout."""
-    env = make_env(benchmark)
+    try:
+        env = make_env(benchmark)
+    except ValueError as error:
+        raise PolicySourceError(str(error)) from None
     obs, _ = env.reset(seed=0)
     expected = env.action_space.shape
     env.close()

@@ -58,15 +58,25 @@ def replay_genome(
     max_episode_steps: int | None = None,
     render_to: Path | None = None,
     fps: int = 30,
+    env_options: dict[str, Any] | None = None,
 ) -> Replay:
     """Play ``genome`` once with ``policy`` (one observation at a time).
 
-    ``max_episode_steps`` None: the benchmark's own budget.
+    ``max_episode_steps`` None: the benchmark's own budget. ``env_options``: what else the
+    run's environments were made with (a gymnasium environment's failure spec).
     """
-    budget = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    options = dict(env_options or {})
+    if max_episode_steps is not None:
+        options["max_episode_steps"] = max_episode_steps
     env = make_env(
-        genome.benchmark, render_mode="rgb_array" if render_to is not None else None, **budget
+        genome.benchmark, render_mode="rgb_array" if render_to is not None else None, **options
     )
+    if render_to is not None and "rgb_array" not in env.metadata.get("render_modes", []):
+        env.close()
+        raise RenderError(
+            f"{genome.benchmark} draws no frames (its render_modes: "
+            f"{list(env.metadata.get('render_modes', []))}), so there is no GIF to make"
+        )
     obs, info = env.reset(options={"genome": genome})
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}
     observations, actions, rewards, frames = [obs], [], [], []

@@ -149,7 +149,7 @@ class ScheduledScenarios(gym.Wrapper):
         if self._fresh:
             self._fresh = False
             self.schedule.started()
-            self._tapes.append(self.env.unwrapped.tape)  # type: ignore[attr-defined]
+            self._tapes.append(self.env.tape)  # type: ignore[attr-defined]
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._return += float(reward)
         if terminated or truncated:

@@ -6,9 +6,10 @@ the quantile from it instead. Every quantile actually used is recorded, so the r
 can be written out as a genome whose genes cover every draw, and replayed exactly.
 
 `TapeGenerator` puts a tape behind the subset of ``numpy.random.Generator`` that gymnasium's
-environments call (``uniform``, ``integers``, ``random``, ``choice``), so stock environment code
-draws its scenario from the genome unchanged: a random genome then gives a scenario from exactly
-the stock distribution (same draws, same ranges, same order).
+environments call (``uniform``, ``integers``, ``random``, ``choice``, ``normal``,
+``standard_normal``), so stock environment code draws its scenario from the genome unchanged: a
+random genome then gives a scenario from exactly the stock distribution (same draws, same
+ranges, same order).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
+from scipy.special import ndtri
 
 
 def scenario_stream(seed: int) -> np.random.Generator:
@@ -92,12 +94,20 @@ class GeneTape:
 class TapeGenerator:
     """A stand-in for ``numpy.random.Generator`` that draws everything from a `GeneTape`.
 
-    Only the methods gymnasium's Box2D and MuJoCo environments call are provided; an
-    unexpected call fails loudly rather than silently drawing from another stream.
+    It provides the methods stock gymnasium environments call to draw a scenario — ``random``,
+    ``uniform``, ``integers``, ``choice``, ``normal`` and ``standard_normal`` — with numpy's
+    signatures (array-valued ``low`` / ``high`` broadcast like numpy's, elements drawn in C
+    order). Each value takes one gene: ``uniform`` is numpy's own formula on it (so fallback
+    draws equal a stock generator's bit for bit), ``integers`` and ``choice`` take the
+    quantile's bin, ``normal`` the inverse normal CDF of the quantile (the same distribution
+    as numpy's, not the same numbers). Any other method fails loudly, naming it and ``owner``.
     """
 
-    def __init__(self, tape: GeneTape) -> None:
+    SUPPORTED = ("random", "uniform", "integers", "choice", "normal", "standard_normal")
+
+    def __init__(self, tape: GeneTape, owner: str = "this environment") -> None:
         self.tape = tape
+        self.owner = owner
 
     def _fill(
         self, size: int | tuple[int, ...] | None, draw: Callable[[], float]
@@ -108,31 +118,101 @@ class TapeGenerator:
         count = int(np.prod(shape)) if shape else 1
         return np.array([draw() for _ in range(count)], dtype=np.float64).reshape(shape)
 
-    def random(self, size: int | tuple[int, ...] | None = None) -> float | np.ndarray:
-        return self._fill(size, self.tape.quantile)
+    def random(
+        self, size: int | tuple[int, ...] | None = None, dtype: object = np.float64
+    ) -> float | np.ndarray:
+        value = self._fill(size, self.tape.quantile)
+        return value if size is None else np.asarray(value, dtype=dtype)
 
     def uniform(
-        self, low: float = 0.0, high: float = 1.0, size: int | tuple[int, ...] | None = None
+        self,
+        low: float | np.ndarray = 0.0,
+        high: float | np.ndarray = 1.0,
+        size: int | tuple[int, ...] | None = None,
     ) -> float | np.ndarray:
-        low_f, high_f = float(low), float(high)
-        return self._fill(size, lambda: self.tape.uniform(low_f, high_f))
+        if np.ndim(low) == 0 and np.ndim(high) == 0:
+            low_f, high_f = float(low), float(high)
+            return self._fill(size, lambda: self.tape.uniform(low_f, high_f))
+        lows, highs = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+        shape = np.broadcast_shapes(lows.shape, highs.shape) if size is None else size
+        lows, highs = np.broadcast_to(lows, shape), np.broadcast_to(highs, shape)
+        values = [
+            self.tape.uniform(float(a), float(b))
+            for a, b in zip(lows.flat, highs.flat, strict=True)
+        ]
+        return np.array(values, dtype=np.float64).reshape(shape)
 
     def integers(
-        self, low: int, high: int | None = None, size: int | tuple[int, ...] | None = None
+        self,
+        low: int,
+        high: int | None = None,
+        size: int | tuple[int, ...] | None = None,
+        dtype: object = np.int64,
+        endpoint: bool = False,
     ) -> int | np.ndarray:
         if high is None:
             low, high = 0, low
-        lo, hi = int(low), int(high)
+        lo, hi = int(low), int(high) + (1 if endpoint else 0)
         if size is None:
             return self.tape.integers(lo, hi)
         values = self._fill(size, lambda: float(self.tape.integers(lo, hi)))
-        return np.asarray(values, dtype=np.int64)
+        return np.asarray(values, dtype=dtype)
 
-    def choice(self, options: Sequence[object]) -> object:
-        return self.tape.choice(options)
+    def choice(
+        self,
+        a: Sequence[object] | int | np.ndarray,
+        size: int | tuple[int, ...] | None = None,
+        replace: bool = True,
+        p: Sequence[float] | np.ndarray | None = None,
+    ) -> object:
+        options = np.arange(a) if isinstance(a, int | np.integer) else a
+        if not replace and size is not None:
+            raise AttributeError(
+                f"{self.owner} calls np_random.choice(replace=False) while drawing its scenario; "
+                "the gene tape draws with replacement only"
+            )
+        if p is None:
+            if size is None:
+                return self.tape.choice(options)  # type: ignore[arg-type]
+            index = self._fill(size, lambda: float(self.tape.integers(0, len(options))))
+            return np.asarray(options)[np.asarray(index, dtype=np.int64)]
+        cumulative = np.cumsum(np.asarray(p, dtype=np.float64))
+        cumulative /= cumulative[-1]
+
+        def pick() -> float:
+            return float(min(np.searchsorted(cumulative, self.tape.quantile(), side="right"),
+                             len(options) - 1))  # fmt: skip
+
+        if size is None:
+            return options[int(pick())]
+        return np.asarray(options)[np.asarray(self._fill(size, pick), dtype=np.int64)]
+
+    def standard_normal(
+        self, size: int | tuple[int, ...] | None = None, dtype: object = np.float64
+    ) -> float | np.ndarray:
+        value = self._fill(size, lambda: _inverse_normal(self.tape.quantile()))
+        return value if size is None else np.asarray(value, dtype=dtype)
+
+    def normal(
+        self,
+        loc: float | np.ndarray = 0.0,
+        scale: float | np.ndarray = 1.0,
+        size: int | tuple[int, ...] | None = None,
+    ) -> float | np.ndarray:
+        if np.ndim(loc) == 0 and np.ndim(scale) == 0 and size is None:
+            return float(loc) + float(scale) * _inverse_normal(self.tape.quantile())
+        locs, scales = np.asarray(loc, dtype=np.float64), np.asarray(scale, dtype=np.float64)
+        shape = np.broadcast_shapes(locs.shape, scales.shape) if size is None else size
+        z = np.asarray(self.standard_normal(shape), dtype=np.float64)
+        return np.broadcast_to(locs, shape) + np.broadcast_to(scales, shape) * z
 
     def __getattr__(self, name: str) -> object:
         raise AttributeError(
-            f"scenario draws must go through the gene tape; numpy Generator.{name} is not "
-            "supported by TapeGenerator"
+            f"{self.owner} calls np_random.{name} while drawing its scenario; the gene tape "
+            f"supports {', '.join(self.SUPPORTED)}"
         )
+
+
+def _inverse_normal(q: float) -> float:
+    """Φ⁻¹(q), with q = 0 (a quantile the tape can give) mapped to the smallest double above."""
+    return float(ndtri(max(q, 5e-324)))

@@ -43,7 +43,8 @@ from gc_lib.scenarios import ScenarioSampler
 from gc_lib.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
 from gc_lib.seeding import agent_seed, stream
 from schemas import Genome
-from schemas.config import RunConfig
+from schemas.benchmark import is_builtin
+from schemas.config import FailureSpec, RunConfig
 from schemas.results import TrainStats
 
 ProgressFn = Callable[[int, int], None]
@@ -67,9 +68,34 @@ class TrainingRequest:
     progress: ProgressFn | None = None
 
 
-def env_kwargs(config: RunConfig) -> dict[str, int]:
+def env_kwargs(config: RunConfig) -> dict[str, Any]:
     """Keyword arguments every benchmark environment of this run is built with."""
-    return {"max_episode_steps": config.max_episode_steps}
+    kwargs: dict[str, Any] = {}
+    if config.max_episode_steps is not None:
+        kwargs["max_episode_steps"] = config.max_episode_steps
+    if not is_builtin(config.benchmark):
+        kwargs["failure"] = config.env.failure
+        kwargs["scenario_steps"] = config.env.scenario_steps
+    return kwargs
+
+
+def env_record(config: RunConfig) -> dict[str, Any]:
+    """`env_kwargs` as JSON-ready data, to travel with a registered model (its
+    ``model_config`` and a version tag) so that whoever loads it plays the run's episodes."""
+    record = dict(env_kwargs(config))
+    if "failure" in record:
+        record["failure"] = record["failure"].model_dump(mode="json")
+        record["scenario_steps"] = list(record["scenario_steps"])
+    return record
+
+
+def env_kwargs_of_record(record: dict[str, Any] | None) -> dict[str, Any]:
+    """The inverse of `env_record` (None or empty: the benchmark's defaults)."""
+    kwargs = dict(record or {})
+    if "failure" in kwargs:
+        kwargs["failure"] = FailureSpec.model_validate(kwargs["failure"])
+        kwargs["scenario_steps"] = tuple(kwargs.get("scenario_steps", ()))
+    return kwargs
 
 
 class _Progress(BaseCallback):

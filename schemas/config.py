@@ -10,7 +10,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from schemas.benchmark import EPISODE_BUDGETS, BenchmarkId
+from schemas.benchmark import EPISODE_BUDGETS, BenchmarkId, is_builtin
 
 MethodId = Literal[
     "gc",
@@ -28,6 +28,17 @@ MethodId = Literal[
     "poet",
 ]
 """Training method (see `gc_lib.methods` and docs/methods.md)."""
+
+GENOME_METHODS: tuple[str, ...] = (
+    "gc", "base", "gc-no-mutation", "gc-no-crossover", "random-failure", "single-run",
+)  # fmt: skip
+"""Methods that need nothing of an environment but its scenario draws: they run on any
+gymnasium environment."""
+BENCHMARK_METHODS: dict[str, str] = {
+    **dict.fromkeys(("spdl", "fpo", "poet"), "a fixed-length scenario encoder"),
+    **dict.fromkeys(("rarl", "rararl", "pr-mdp", "nr-mdp"), "an adversary game (forces, turns)"),
+}
+"""Methods that need what only the built-in benchmarks provide."""
 
 ParentSelection = Literal["shorter", "literal", "uniform"]
 Consumption = Literal["generation", "shuffled", "sized"]
@@ -49,6 +60,67 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
+FailureKind = Literal["terminated", "return_below", "info_key", "function"]
+
+
+class FailureSpec(_Strict):
+    """When an episode of a gymnasium environment counts as a failure (built-in benchmarks
+    define their own). Checked when the episode ends; ``timeout`` says what a time-limit
+    truncation that the predicate does not already fail counts as."""
+
+    kind: FailureKind = Field(
+        "terminated",
+        description="'terminated': the environment terminated the episode (crash, fall...); "
+        "'return_below': the episode's return is below `threshold`; 'info_key': the last "
+        "step's info[`key`] is true; 'function': `function`(info, episode_return, terminated, "
+        "truncated, length) returns true.",
+    )
+    threshold: float | None = Field(None, description="return_below: the return threshold.")
+    key: str | None = Field(None, min_length=1, description="info_key: the info entry.")
+    function: str | None = Field(
+        None,
+        pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$",
+        description="function: 'package.module:function', imported when the env is made.",
+    )
+    timeout: Literal["success", "failure"] = Field(
+        "success", description="What a truncated episode the predicate passes counts as."
+    )
+
+    @model_validator(mode="after")
+    def _complete(self) -> FailureSpec:
+        needs = {"return_below": "threshold", "info_key": "key", "function": "function"}
+        field = needs.get(self.kind)
+        if field is not None and getattr(self, field) is None:
+            raise ValueError(f"kind {self.kind!r} needs {field}")
+        return self
+
+    @classmethod
+    def parse(cls, text: str) -> FailureSpec:
+        """The command line's form: ``terminated``, ``return_below=-400``, ``info=KEY``,
+        ``function=module:fn``, each optionally followed by ``,timeout=failure``."""
+        fields: dict[str, object] = {}
+        for part in (p.strip() for p in text.split(",") if p.strip()):
+            name, _, value = part.partition("=")
+            if name in ("return_below", "info", "function", "timeout") and not value:
+                raise ValueError(f"{name} needs a value ({name}=...)")
+            if name == "terminated" and not value:
+                fields["kind"] = "terminated"
+            elif name == "return_below":
+                fields.update(kind="return_below", threshold=value)
+            elif name == "info":
+                fields.update(kind="info_key", key=value)
+            elif name == "function":
+                fields.update(kind="function", function=value)
+            elif name == "timeout":
+                fields["timeout"] = value
+            else:
+                raise ValueError(
+                    f"unknown part {part!r} (use terminated, return_below=R, info=KEY, "
+                    "function=module:fn, and optionally timeout=success|failure)"
+                )
+        return cls.model_validate(fields)
+
+
 class EnvConfig(_Strict):
     """Benchmark environment settings shared by training, the GA and evaluation."""
 
@@ -56,7 +128,18 @@ class EnvConfig(_Strict):
         None,
         ge=1,
         description="Step budget of an episode; not reaching the goal within it is a failure. "
-        "None: the benchmark's stock budget (2000 for the BipedalWalkers, 1000 for the others).",
+        "None: the benchmark's stock budget (2000 for the BipedalWalkers, 1000 for the other "
+        "built-in benchmarks, a gymnasium environment's registered time limit).",
+    )
+    failure: FailureSpec | None = Field(
+        None,
+        description="Gymnasium environments only: when an episode is a failure (None: when "
+        "the environment terminates it).",
+    )
+    scenario_steps: list[Annotated[int, Field(ge=0)]] = Field(
+        default_factory=list,
+        description="Gymnasium environments only: steps at which the environment's np_random "
+        "draws are scenario too (e.g. a gust of wind at step 50), besides those at reset.",
     )
 
 
@@ -324,8 +407,19 @@ class RunConfig(_Strict):
 
     @model_validator(mode="after")
     def _benchmark_budget(self) -> RunConfig:
-        if self.env.max_episode_steps is None:
-            self.env = EnvConfig(max_episode_steps=EPISODE_BUDGETS[self.benchmark])
+        if is_builtin(self.benchmark):
+            if self.env.failure is not None or self.env.scenario_steps:
+                raise ValueError(
+                    f"env: {self.benchmark} defines its own failure and scenario; "
+                    "env.failure and env.scenario_steps are for gymnasium environments"
+                )
+            if self.env.max_episode_steps is None:
+                self.env = EnvConfig(max_episode_steps=EPISODE_BUDGETS[self.benchmark])
+        elif self.method in BENCHMARK_METHODS:
+            raise ValueError(
+                f"method: {self.method} needs {BENCHMARK_METHODS[self.method]}, which "
+                f"{self.benchmark} does not have; use one of {', '.join(GENOME_METHODS)}"
+            )
         return self
 
     @property
@@ -334,9 +428,8 @@ class RunConfig(_Strict):
         return self.label or self.method
 
     @property
-    def max_episode_steps(self) -> int:
-        """The episode step budget (always set once validated)."""
-        assert self.env.max_episode_steps is not None
+    def max_episode_steps(self) -> int | None:
+        """The episode step budget (None: a gymnasium environment's registered time limit)."""
         return self.env.max_episode_steps
 
     def flat_params(self) -> dict[str, str]:

@@ -19,6 +19,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from schemas.benchmark import ENV_ID_PATTERN
 from schemas.config import RunConfig
 
 PresetName = str
@@ -163,6 +164,32 @@ COMMAND_LINE_FIELDS = frozenset({"benchmark", "method", "preset", "seed"})
 """Fields the command line (and a comparison row) sets: an override may not replace them."""
 
 
+_SAC_GENERIC: dict[str, Any] = {  # SB3's SAC defaults, on [64, 64] nets
+    "algorithm": "sac",
+    "net_arch": [64, 64],
+    "learning_rate": 3e-4,
+    "gamma": 0.99,
+    "batch_size": 256,
+    "buffer_size": 1_000_000,
+    "learning_starts": 1_000,
+}
+
+GENERIC_PRESETS: dict[str, dict[str, Any]] = {
+    "demo": {
+        "epochs": 10,
+        "steps_per_epoch": 10_000,
+        "test_set_size": 200,
+        "validation_set_size": 200,
+        "final_test_set_size": 1000,
+        "agent": _SAC_GENERIC,
+        "ga": _ga(population=100, curriculum=100, max_iterations=5),
+    },
+    "smoke": {**_smoke(algorithm="sac", max_episode_steps=100)},
+}
+"""Presets of a gymnasium environment (any ``--env-id``): SAC with SB3's defaults. ``paper``
+is the paper's setting of its own benchmarks only."""
+
+
 class ConfigError(ValueError):
     """A preset, override or config value is invalid; the message names the field."""
 
@@ -185,10 +212,13 @@ def format_validation_error(error: ValidationError) -> str:
     first = error.errors()[0]
     if first["type"] == "json_invalid":  # a truncated or hand-broken file
         return f"not valid JSON ({first['msg'].removeprefix('Invalid JSON: ')})"
-    loc = ".".join(str(part) for part in first["loc"]) or "config"
     more = len(error.errors()) - 1
     suffix = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
-    return f"{loc}: {first['msg']}{suffix}"
+    message = first["msg"].removeprefix("Value error, ")  # a validator's own words
+    if not first["loc"]:  # a model-level check: its message names the field itself
+        return f"{message}{suffix}"
+    loc = ".".join(str(part) for part in first["loc"])
+    return f"{loc}: {message}{suffix}"
 
 
 def build_config(
@@ -200,13 +230,20 @@ def build_config(
     overrides: dict[str, Any] | None = None,
 ) -> RunConfig:
     """Preset + overrides -> validated `RunConfig`; `ConfigError` (one line) when invalid."""
-    if benchmark not in PRESETS:
+    if benchmark in PRESETS:
+        presets = PRESETS[benchmark]
+    elif ENV_ID_PATTERN.match(benchmark):
+        presets = GENERIC_PRESETS
+    else:
         known = ", ".join(sorted(PRESETS))
-        raise ConfigError(f"benchmark: unknown benchmark {benchmark!r} (known: {known})")
-    if preset not in PRESETS[benchmark]:
-        known = ", ".join(PRESET_NAMES)
-        raise ConfigError(f"preset: unknown preset {preset!r} (known: {known})")
-    tree = copy.deepcopy(PRESETS[benchmark][preset])
+        raise ConfigError(
+            f"benchmark: unknown benchmark {benchmark!r} (known: {known}; or a gymnasium id "
+            "such as Pendulum-v1)"
+        )
+    if preset not in presets:
+        known = ", ".join(p for p in PRESET_NAMES if p in presets)
+        raise ConfigError(f"preset: unknown preset {preset!r} for {benchmark} (known: {known})")
+    tree = copy.deepcopy(presets[preset])
     tree.update({"benchmark": benchmark, "method": method, "seed": seed, "preset": preset})
     for dotted, value in (overrides or {}).items():
         if dotted in COMMAND_LINE_FIELDS:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from mlflow.entities import Metric
 
@@ -19,7 +20,6 @@ from gc_lib.rollout import RolloutPool
 from gc_lib.scenarios import held_out_scenarios
 from schemas import Genome
 from schemas.archive import FailureArchive
-from schemas.benchmark import EPISODE_BUDGETS
 from schemas.promotion import GateConfig, GateDecision
 from tasks import registry
 from tasks.tracking import client
@@ -38,22 +38,24 @@ def evaluate_pair(
     challenger: registry.VersionInfo,
     scenarios: list[Genome],
     gate: GateConfig,
-    max_episode_steps: int | None = None,
+    env_options: dict[str, Any] | None = None,
 ) -> GateDecision:
-    """Both versions' policies on ``scenarios`` (deterministic actions), then the gate."""
+    """Both versions' policies on ``scenarios`` (deterministic actions), then the gate.
+
+    ``env_options`` None: the environment the challenger was registered with."""
     benchmark = challenger.benchmark
     if champion.benchmark != benchmark:
         raise registry.RegistryError(
             f"champion: {champion.uri} was trained on {champion.benchmark}, the challenger "
             f"{challenger.uri} on {benchmark}"
         )
-    steps = max_episode_steps or EPISODE_BUDGETS[benchmark]
+    options = dict(challenger.env_options if env_options is None else env_options)
     with tempfile.TemporaryDirectory() as tmp:
         policies = [
             SB3Policy(load_policy_file(registry.policy_checkpoint(v, Path(tmp)) / "policy.zip"))
             for v in (champion, challenger)
         ]
-    with RolloutPool(benchmark, min(100, len(scenarios)), max_episode_steps=steps) as pool:
+    with RolloutPool(benchmark, min(100, len(scenarios)), **options) as pool:
         champion_results = pool.run(scenarios, policies[0])
         challenger_results = pool.run(scenarios, policies[1])
     return decide(paired_evaluation(champion_results, challenger_results), gate)

@@ -12,10 +12,12 @@ task is retried or resumed, and the version is linked to the logged model (``mod
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import logging
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mlflow
 import numpy as np
@@ -24,6 +26,7 @@ from mlflow.exceptions import MlflowException
 from mlflow.models import infer_signature
 
 from gc_lib.agents import ALGORITHMS, POLICY_FILE
+from gc_lib.training import env_kwargs_of_record, env_record
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name
 from tasks.tracking import client, tracking_uri
@@ -61,6 +64,7 @@ def log_policy_model(
     if existing is not None:
         return f"models:/{name}/{existing.version}"
     model = ALGORITHMS[config.agent.algorithm].load(policy_zip, device="cpu")
+    environment = env_record(config)
     actions, _ = model.predict(obs_example, deterministic=True)
     signature = infer_signature(obs_example, np.asarray(actions, dtype=np.float32))
     mlflow.set_tracking_uri(tracking_uri())
@@ -74,7 +78,11 @@ def log_policy_model(
                 name="policy",
                 python_model=str(POLICY_MODEL_CODE),
                 artifacts={"policy": str(policy_zip)},
-                model_config={"algorithm": config.agent.algorithm},
+                model_config={
+                    "algorithm": config.agent.algorithm,
+                    "benchmark": config.benchmark,
+                    "environment": environment,
+                },
                 signature=signature,
                 input_example=obs_example,
                 pip_requirements=_requirements(),
@@ -97,6 +105,7 @@ def log_policy_model(
             "preset": config.preset,
             "epoch": str(epoch),
             "benchmark": config.benchmark,
+            "environment": json.dumps(environment, sort_keys=True),
         },
     )
     return f"models:/{name}/{version.version}"
@@ -110,6 +119,8 @@ class VersionInfo:
     benchmark: str
     epoch: int
     run_dir: str | None
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """What the run's environments were made with (`gc_lib.training.env_kwargs`)."""
 
     @property
     def uri(self) -> str:
@@ -131,6 +142,7 @@ def version_info(name: str, version: str) -> VersionInfo:
         benchmark=found.tags.get("benchmark") or run.data.tags.get("benchmark", ""),
         epoch=int(found.tags.get("epoch", "0")),
         run_dir=run.data.tags.get("run_dir"),
+        env_options=env_kwargs_of_record(json.loads(found.tags.get("environment", "{}"))),
     )
 
 

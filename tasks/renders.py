@@ -1,7 +1,9 @@
 """GIFs of failing test scenarios, logged to MLflow each epoch (``renders/epoch_NNNN/``).
 
-Rendering needs an OpenGL / SDL backend that some machines lack; it never fails an epoch. A
-scenario that cannot be rendered is reported and skipped; the others are still logged.
+Rendering needs an OpenGL / SDL backend that some machines lack, and an environment that draws
+``rgb_array`` frames; it never fails an epoch. Where nothing can render, the epoch's renders are
+skipped in one warning; a scenario that fails to render is reported and skipped, the others are
+still logged.
 """
 
 from __future__ import annotations
@@ -10,9 +12,10 @@ import logging
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from gc_lib.policies import Policy
-from gc_lib.replay import replay_genome
+from gc_lib.replay import RenderError, replay_genome
 from gc_lib.rollout import EpisodeResult
 from tasks import tracking
 
@@ -22,7 +25,7 @@ def render_failures(
     epoch: int,
     policy: Policy,
     failures: Sequence[tuple[int, EpisodeResult]],
-    max_episode_steps: int,
+    env_options: dict[str, Any],
     logger: logging.Logger | logging.LoggerAdapter,
 ) -> int:
     """Replay each ``(test index, result)`` to a GIF and log those that rendered; their count."""
@@ -31,10 +34,11 @@ def render_failures(
         for index, result in failures:
             gif = Path(tmp) / f"test_{index:04d}_{result.outcome}.gif"
             try:
-                replay_genome(
-                    result.genome, policy, max_episode_steps=max_episode_steps, render_to=gif
-                )
-            except Exception as error:  # no OpenGL/SDL, a display error...: report, go on
+                replay_genome(result.genome, policy, render_to=gif, env_options=env_options)
+            except RenderError as error:  # this machine or environment renders nothing
+                logger.warning("no renders for epoch %d: %s", epoch, error)
+                break
+            except Exception as error:  # a display error in one scenario: report, go on
                 logger.warning("could not render test scenario %d: %s", index, error)
                 continue
             gifs.append(gif)

@@ -35,7 +35,7 @@ from gc_lib.training import (
 )
 from schemas import Curriculum
 from schemas.config import RunConfig
-from schemas.naming import experiment_name
+from schemas.naming import artifact_key, experiment_name
 from schemas.results import (
     EpochRecord,
     EvaluationResult,
@@ -224,9 +224,7 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     tracking.log_epochs_once(handle.mlflow_run_id, [record], store)
     if config.render_failures and epoch % config.render_every == 0:
         failures = [(i, r) for i, r in enumerate(results) if r.failed][: config.render_failures]
-        render_failures(
-            handle.mlflow_run_id, epoch, policy, failures, config.max_episode_steps, logger
-        )
+        render_failures(handle.mlflow_run_id, epoch, policy, failures, env_kwargs(config), logger)
     logger.info(
         "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s",
         epoch,
@@ -313,7 +311,7 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
     tracking.log_results(handle.mlflow_run_id, manifest)
     key = f"{config.benchmark}-{config.name}-seed{config.seed}"
     create_markdown_artifact(
-        key=key.lower(),
+        key=artifact_key(key),
         markdown=(
             f"# {key}\n\nMLflow run `{handle.mlflow_run_id}`\n\n{epochs_markdown(manifest.epochs)}"
         ),

@@ -16,6 +16,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mlflow
 import numpy as np
@@ -237,8 +238,12 @@ def log_comparison(compare: CompareConfig, files: ComparisonFiles) -> str:
     return run_id
 
 
-def load_registered_policy(model_uri: str) -> Callable[[np.ndarray], np.ndarray]:
-    """The ``predict`` of a registered (or any MLflow) model; `ModelUriError` in one line."""
+def load_registered_policy(
+    model_uri: str,
+) -> tuple[Callable[[np.ndarray], np.ndarray], dict[str, Any]]:
+    """The ``predict`` of a registered (or any MLflow) model and its ``model_config``
+    (``benchmark``, and ``environment``: `gc_lib.training.env_record`; empty for a model
+    without them); `ModelUriError` in one line."""
     uri = tracking_uri()
     database = uri.removeprefix("sqlite:///")
     if uri.startswith("sqlite:///") and not Path(database).exists():  # do not create one
@@ -253,7 +258,12 @@ def load_registered_policy(model_uri: str) -> Callable[[np.ndarray], np.ndarray]
         text = str(error).strip()
         first = text.splitlines()[0] if text else type(error).__name__
         raise ModelUriError(f"model_uri: cannot load {model_uri!r}: {first}") from None
-    return model.predict
+
+    def predict(observations: np.ndarray) -> np.ndarray:
+        # the signature is float32 (as the policies act); an environment may observe float64
+        return model.predict(np.asarray(observations, dtype=np.float32))
+
+    return predict, dict(model.model_config or {})
 
 
 class ModelUriError(ValueError):

@@ -11,17 +11,23 @@ from gc_lib.benchmarks.bipedal_walker import (
     BipedalWalkerHardcoreScenario,
     BipedalWalkerSystemFailure,
 )
+from gc_lib.benchmarks.gym_env import GymScenarioEnv
 from gc_lib.benchmarks.lunar_lander import LunarLanderFailure
 from gc_lib.benchmarks.mujoco_payload import HopperPayload, WalkerPayload
 from gc_lib.benchmarks.scenario_env import ScenarioMixin
-from schemas import BENCHMARK_IDS, BenchmarkId
+from schemas import BENCHMARK_IDS
+from schemas.benchmark import BuiltinBenchmark, is_builtin
+
+ScenarioEnv = ScenarioMixin | GymScenarioEnv
+"""What `make_env` gives: reset with ``options={"genome": ...}``, ``tape``, ``genome``,
+``recorded_genome()``, and ``failure`` / ``outcome`` in the last step's info."""
 
 
 @dataclass(frozen=True)
 class BenchmarkSpec:
     """Static facts about one benchmark."""
 
-    id: BenchmarkId
+    id: BuiltinBenchmark
     gym_id: str
     env_class: type[gym.Env]
     algorithm: str
@@ -95,6 +101,11 @@ def get_benchmark(benchmark: str) -> BenchmarkSpec:
         raise KeyError(f"unknown benchmark {benchmark!r} (known: {known})") from None
 
 
-def make_env(benchmark: str, render_mode: str | None = None, **kwargs: Any) -> ScenarioMixin:
-    """A bare environment of ``benchmark``."""
-    return get_benchmark(benchmark).make(render_mode=render_mode, **kwargs)
+def make_env(benchmark: str, render_mode: str | None = None, **kwargs: Any) -> ScenarioEnv:
+    """A bare environment of a built-in benchmark, or a `GymScenarioEnv` of a gymnasium id
+    (``failure`` and ``scenario_steps`` apply to those only)."""
+    if is_builtin(benchmark):
+        kwargs.pop("failure", None)
+        kwargs.pop("scenario_steps", None)
+        return get_benchmark(benchmark).make(render_mode=render_mode, **kwargs)
+    return GymScenarioEnv(benchmark, render_mode=render_mode, **kwargs)

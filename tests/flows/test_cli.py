@@ -39,8 +39,8 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["train", "--set", "agent.net_arch=[0]"], "agent.net_arch.0: Input should be greater"),
         (["replay", "missing.json", "--checkpoint", "x.zip"], "genome_file: missing.json does"),
         (["replay", "bad.json", "--checkpoint", "x.zip"], "bad.json is not valid JSON"),
-        (["replay", "nan.json", "--checkpoint", "x.zip"], "genes.1: Value error, a gene must be"),
-        (["replay", "other.json", "--checkpoint", "x.zip"], "benchmark: Input should be"),
+        (["replay", "nan.json", "--checkpoint", "x.zip"], "genes.1: a gene must be"),
+        (["replay", "other.json", "--checkpoint", "x.zip"], "benchmark: unknown benchmark 'pong'"),
         (["replay", "ok.json"], "give exactly one of --model-uri and --checkpoint"),
         (["replay", "ok.json", "--checkpoint", "x.zip"], "checkpoint: x.zip does not exist"),
         (["evaluate", "--checkpoint", "x.zip", "--benchmark", "pong"], "benchmark: unknown"),
@@ -56,6 +56,20 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["resume", "broken"], "broken/manifest.json: not valid JSON"),
         (["replay", "adir", "--checkpoint", "x.zip"], "genome_file: adir cannot be read"),
         (["train", "--set", "benchmark=walker"], "benchmark: set by its own option"),
+        (["train", "--env-id", "CartPole-v1"], "env_id: CartPole-v1 has a Discrete action space"),
+        (["train", "--env-id", "NoSuch-v0"], "env_id: cannot make 'NoSuch-v0'"),
+        (
+            ["train", "--env-id", "no_such_pkg.envs:Windy-v0"],
+            "env_id: cannot import 'no_such_pkg.envs' for 'no_such_pkg.envs:Windy-v0' (No module",
+        ),
+        (["train", "--env-id", "Pendulum-v1", "--failure", "below=3"], "failure: unknown part"),
+        (
+            ["train", "--env-id", "Pendulum-v1", "--failure", "return_below"],
+            "failure: return_below needs a value",
+        ),
+        (["train", "--failure", "terminated"], "failure: only with --env-id"),
+        (["train", "--env-id", "Pendulum-v1", "--method", "spdl"], "method: spdl needs a fixed"),
+        (["train", "--env-id", "Pendulum-v1", "--preset", "paper"], "preset: unknown preset"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message) -> None:

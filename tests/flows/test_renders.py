@@ -30,7 +30,9 @@ def test_one_failed_render_does_not_drop_the_others(mlflow_store: Path, engines_
     experiment = client.create_experiment("renders")
     run_id = client.create_run(experiment).info.run_id
     failures = list(enumerate(results))
-    logged = render_failures(run_id, 4, fails_first, failures, 60, logging.getLogger("test"))
+    logged = render_failures(
+        run_id, 4, fails_first, failures, {"max_episode_steps": 60}, logging.getLogger("test")
+    )
     assert logged == 2
     names = sorted(a.path for a in client.list_artifacts(run_id, "renders/epoch_0004"))
     assert names == [f"renders/epoch_0004/test_{i:04d}_{results[i].outcome}.gif" for i in (1, 2)]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from gc_lib.tape import GeneTape, TapeGenerator, noise_stream, scenario_stream
 
@@ -41,9 +42,37 @@ def test_tape_generator_array_shapes_and_choice() -> None:
 
 
 def test_unsupported_generator_method_fails_loudly() -> None:
-    generator = TapeGenerator(GeneTape([], seed=0))
-    with pytest.raises(AttributeError, match="gene tape"):
-        generator.normal(0, 1)
+    generator = TapeGenerator(GeneTape([], seed=0), owner="MyEnv-v0")
+    with pytest.raises(
+        AttributeError, match=r"MyEnv-v0 calls np_random.exponential while drawing its scenario"
+    ):
+        generator.exponential(1.0)
+
+
+def test_array_bounds_and_sizes_match_numpy_bit_for_bit_on_the_fallback() -> None:
+    """Pendulum draws ``uniform(low=-high, high=high)`` with arrays; MuJoCo ``uniform(size=n,
+    low=a, high=b)``: with no genes the values equal a stock generator's of the same seed."""
+    high = np.array([np.pi, 1.0])
+    tape = TapeGenerator(GeneTape([], seed=7))
+    stock = scenario_stream(7)
+    assert np.array_equal(tape.uniform(low=-high, high=high), stock.uniform(low=-high, high=high))
+    assert np.array_equal(
+        tape.uniform(size=3, low=-0.01, high=0.01), stock.uniform(size=3, low=-0.01, high=0.01)
+    )
+    assert np.array_equal(tape.random(4), stock.random(4))
+
+
+def test_normal_choice_and_integers_follow_their_distributions() -> None:
+    rng = np.random.default_rng(3)
+    tape = TapeGenerator(GeneTape(rng.random(4000).tolist(), seed=0))
+    normals = np.asarray(tape.normal(2.0, 3.0, size=2000))
+    assert stats.kstest(normals, "norm", args=(2.0, 3.0)).pvalue > 0.01
+    picks = np.asarray(tape.choice(3, size=1500, p=[0.2, 0.3, 0.5]))
+    counts = np.bincount(picks, minlength=3)
+    assert stats.chisquare(counts, [300, 450, 750]).pvalue > 0.01
+    assert set(np.asarray(tape.integers(5, size=200, endpoint=True)).tolist()) <= set(range(6))
+    z = TapeGenerator(GeneTape([0.0, 0.5], seed=0)).standard_normal(2)
+    assert np.isfinite(z).all() and z[1] == 0.0
 
 
 def test_noise_stream_is_independent_of_scenario_stream() -> None:

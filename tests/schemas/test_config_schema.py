@@ -37,7 +37,7 @@ def test_paper_preset_matches_the_paper() -> None:
         ({"ga.mutation_prob": 1.5}, "ga.mutation_prob: Input should be less than or equal to 1"),
         ({"ga.population_size": 0}, "ga.population_size: Input should be greater than or equal"),
         ({"agent.net_arch": [64, 0]}, "agent.net_arch.1: Input should be greater than or equal"),
-        ({"agent.ent_coef": -2}, "agent.ent_coef: Value error, must be 'auto' or a number > 0"),
+        ({"agent.ent_coef": -2}, "agent.ent_coef: must be 'auto' or a number > 0"),
         ({"ga.parent_selection": "longest"}, "ga.parent_selection: Input should be 'shorter'"),
         ({"ga.crossover_rate": 0.5}, "ga.crossover_rate: Extra inputs are not permitted"),
         ({"epochs": "many"}, "epochs: Input should be a valid integer"),

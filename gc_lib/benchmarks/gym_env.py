@@ -1,0 +1,173 @@
+"""Any gymnasium environment as a scenario environment: the scenario is what it draws from
+``self.np_random`` — no encoder.
+
+`GymScenarioEnv` makes the environment with ``gymnasium.make`` and, while the environment's
+own ``reset`` runs (and during the steps the user declares, ``scenario_steps``), puts a
+`gc_lib.tape.TapeGenerator` in place of its ``np_random``: every draw takes the genome's next
+gene (a quantile) and maps it into that draw's range, falling back to the genome seed's stream
+when the genes run out. Between those moments ``np_random`` is the seed's per-step noise
+stream. So, with no change to the environment's code:
+
+- the empty genome with seed ``s`` draws exactly what ``reset(seed=s)`` draws, bit for bit, for
+  environments whose scenario draws are ``uniform`` / ``random`` (``integers``, ``choice`` and
+  ``normal`` follow the stock distribution, through the quantile's bin or inverse CDF, but not
+  the stock numbers);
+- a random genome is a scenario from the stock distribution;
+- a recorded genome (`recorded_genome`) replays its episode exactly.
+
+When the episode ends, ``info`` carries ``failure`` and ``outcome`` as the `FailureSpec` says,
+like the built-in benchmarks. A draw the tape does not support fails loudly, naming the method
+and the environment.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from gc_lib.benchmarks.scenario_env import SEED_SPACE
+from gc_lib.tape import GeneTape, TapeGenerator, noise_stream
+from schemas import Genome
+from schemas.config import FailureSpec
+
+FailureFunction = Callable[..., bool]
+
+
+def load_function(path: str) -> FailureFunction:
+    """``package.module:function`` → the function; `ValueError` in one line if it is not."""
+    module_name, _, name = path.partition(":")
+    try:
+        function = getattr(importlib.import_module(module_name), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"env.failure.function: cannot import {path} ({error})") from None
+    if not callable(function):
+        raise ValueError(f"env.failure.function: {path} is not callable")
+    return function
+
+
+class GymScenarioEnv(gym.Wrapper):
+    """A registered gymnasium environment whose ``np_random`` draws are the scenario."""
+
+    def __init__(
+        self,
+        env_id: str,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        failure: FailureSpec | None = None,
+        scenario_steps: Sequence[int] = (),
+    ) -> None:
+        kwargs: dict[str, Any] = {"render_mode": render_mode}
+        if max_episode_steps is not None:
+            kwargs["max_episode_steps"] = max_episode_steps
+        try:
+            env = gym.make(env_id, **kwargs)
+        except gym.error.Error as error:
+            raise ValueError(f"env_id: cannot make {env_id!r} ({error})") from None
+        except ImportError as error:  # the module of ``module:Id`` (or one it imports)
+            module, cause = env_id.partition(":")[0], error.__cause__ or error
+            raise ValueError(
+                f"env_id: cannot import {module!r} for {env_id!r} ({cause}); run from the "
+                "directory that holds it, or install its package"
+            ) from None
+        super().__init__(env)
+        self.benchmark_id = env_id
+        self.failure_spec = failure or FailureSpec()
+        self._function = (
+            load_function(self.failure_spec.function) if self.failure_spec.function else None
+        )
+        self.scenario_steps = frozenset(scenario_steps)
+        self.max_episode_steps = env.spec.max_episode_steps if env.spec else None
+        self.tape = GeneTape((), 0)
+        self._noise = noise_stream(0)
+        self.genome = Genome(benchmark=env_id, seed=0)
+        self._seed_source = np.random.default_rng()
+        self._t = 0
+        self._return = 0.0
+
+    def _resolve_genome(self, seed: int | None, options: dict[str, Any] | None) -> Genome:
+        if seed is not None:
+            self._seed_source = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+        raw = (options or {}).get("genome")
+        if raw is None:
+            genome_seed = seed if seed is not None else int(self._seed_source.integers(SEED_SPACE))
+            return Genome(benchmark=self.benchmark_id, seed=genome_seed)
+        genome = raw if isinstance(raw, Genome) else Genome.model_validate(raw)
+        if genome.benchmark != self.benchmark_id:
+            raise ValueError(
+                f"genome is for benchmark {genome.benchmark!r}, this env is {self.benchmark_id!r}"
+            )
+        return genome
+
+    def _draw_scenario(self) -> None:
+        self.env.unwrapped.np_random = TapeGenerator(self.tape, owner=self.benchmark_id)  # type: ignore[assignment]
+
+    def _draw_noise(self) -> None:
+        """Back to the episode's per-step noise stream, where it left off."""
+        self.env.unwrapped.np_random = self._noise
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        self.genome = self._resolve_genome(seed, options)
+        self.tape = GeneTape(self.genome.genes, self.genome.seed)
+        self._noise = noise_stream(self.genome.seed)
+        self._draw_scenario()
+        try:
+            obs, info = self.env.reset()  # no seed: the environment must not reseed itself
+        finally:
+            self._draw_noise()
+        self._t = 0
+        self._return = 0.0
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        scenario_step = self._t in self.scenario_steps
+        if scenario_step:
+            self._draw_scenario()
+        try:
+            obs, reward, terminated, truncated, info = self.env.step(action)
+        finally:
+            if scenario_step:
+                self._draw_noise()
+        self._t += 1
+        self._return += float(reward)
+        if terminated or truncated:
+            failed, outcome = self._judge(bool(terminated), bool(truncated), info)
+            info = {**info, "failure": failed, "outcome": outcome}
+        return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def _judge(self, terminated: bool, truncated: bool, info: dict[str, Any]) -> tuple[bool, str]:
+        spec = self.failure_spec
+        if spec.kind == "terminated":
+            failed, reason = terminated, "terminated"
+        elif spec.kind == "return_below":
+            assert spec.threshold is not None
+            failed, reason = self._return < spec.threshold, "low_return"
+        elif spec.kind == "info_key":
+            assert spec.key is not None
+            failed, reason = bool(info.get(spec.key)), spec.key
+        else:
+            assert self._function is not None
+            failed = bool(
+                self._function(
+                    info=info,
+                    episode_return=self._return,
+                    terminated=terminated,
+                    truncated=truncated,
+                    length=self._t,
+                )
+            )
+            reason = "function"
+        if failed:
+            return True, reason
+        if truncated and not terminated:
+            return spec.timeout == "failure", "timeout"
+        return False, "succeeded"
+
+    def recorded_genome(self) -> Genome:
+        """The realised scenario so far: one gene per draw, replaying exactly."""
+        return self.genome.with_genes(self.tape.recorded())

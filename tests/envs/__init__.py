@@ -1,0 +1,1 @@
+"""Small gymnasium environments written the way a user would, for the own-environment tests."""

@@ -1,0 +1,122 @@
+"""Stock gymnasium environments outside the paper through the same flow: experiment per
+environment id, realised curricula, metrics and a registered model; and the Python route for
+an environment class a user wrote."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mlflow import MlflowClient
+
+import tests.envs.gusty
+from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.run_store import RunStore
+from gc_lib.training import env_kwargs_of_record
+from schemas.presets import build_config
+from tasks import registry
+from tasks.tracking import load_registered_policy, tracking_uri
+
+ENVIRONMENTS = {
+    "Pendulum-v1": ({"kind": "return_below", "threshold": -400.0}, 2),
+    "MountainCarContinuous-v0": ({"kind": "terminated", "timeout": "failure"}, 1),
+    "InvertedPendulum-v5": ({"kind": "terminated"}, 4),
+}
+
+
+@pytest.mark.parametrize("env_id", sorted(ENVIRONMENTS))
+def test_a_stock_environment_trains_through_the_flow(mlflow_store: Path, env_id: str) -> None:
+    failure, draws = ENVIRONMENTS[env_id]
+    config = build_config(
+        env_id, "smoke", method="gc", overrides={"epochs": 1, "env.failure": failure}
+    )
+    summary = genetic_curriculum(config, str(mlflow_store / "run"))
+    client = MlflowClient(tracking_uri())
+    experiment = client.get_experiment_by_name(f"gcurriculum-{env_id}")
+    assert experiment is not None and summary.experiment_name == experiment.name
+    run = client.get_run(summary.mlflow_run_id)
+    assert run.info.status == "FINISHED"
+    assert [m.step for m in client.get_metric_history(run.info.run_id, "failure_rate")] == [1]
+    store = RunStore(summary.run_dir)
+    curriculum = store.read_curriculum(1)
+    record = store.read_manifest().epochs[0]
+    assert len(curriculum.realised) == record.ga.curriculum_size
+    assert all(len(g.genes) == draws for g in curriculum.realised)
+    assert record.evaluation.episodes == config.test_set_size
+    assert summary.model_uri == f"models:/gcurriculum-{env_id}-gc/1"
+    # whoever loads the model (evaluate --model-uri, the promotion gate) plays the same episodes
+    _, model_config = load_registered_policy(summary.model_uri)
+    expected = {"failure": config.env.failure, "scenario_steps": (), "max_episode_steps": 100}
+    assert model_config["benchmark"] == env_id
+    assert env_kwargs_of_record(model_config["environment"]) == expected
+    assert registry.version_info(f"gcurriculum-{env_id}-gc", "1").env_options == expected
+
+
+def test_an_environment_class_of_ones_own_from_python(mlflow_store: Path) -> None:
+    """A user's module registers its environment; the id names the module, so any process
+    (Dask workers, a Prefect worker) can make it. The gust at step 3 is scenario too."""
+    config = build_config(
+        "tests.envs.gusty:Gusty-v0",
+        "smoke",
+        method="gc",
+        overrides={
+            "epochs": 1,
+            "env.scenario_steps": [3],
+            "env.failure": {"kind": "info_key", "key": "out_of_range", "timeout": "success"},
+        },
+    )
+    summary = genetic_curriculum(config, str(mlflow_store / "gusty"), register_model=False)
+    assert summary.experiment_name == "gcurriculum-tests.envs.gusty-Gusty-v0"
+    store = RunStore(summary.run_dir)
+    assert {len(g.genes) for g in store.read_curriculum(1).realised} <= {1, 3}
+    assert store.read_manifest().epochs[0].evaluation.episodes == 8
+
+
+def test_the_command_line_finds_an_environment_module_in_the_working_directory(
+    tmp_path: Path,
+) -> None:
+    """``gcurriculum train --env-id my_envs.windy:Gusty-v0`` from the directory holding
+    ``my_envs/`` (the installed script, whose sys.path does not hold the working directory)."""
+    package = tmp_path / "my_envs"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    shutil.copy(Path(tests.envs.gusty.__file__), package / "windy.py")
+    script = Path(sys.executable).parent / "gcurriculum"
+    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}"}
+    env.pop("PYTHONPATH", None)
+
+    def cli(*args: str) -> subprocess.CompletedProcess[str]:
+        result = subprocess.run(
+            [str(script), *args], cwd=tmp_path, env=env, capture_output=True, text=True,
+            timeout=300,
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr[-2000:]
+        return result
+
+    train = ["train", "--env-id", "my_envs.windy:Gusty-v0", "--preset", "smoke", "--epochs", "1"]
+    cli(
+        *train,
+        "--failure",
+        "info=out_of_range",
+        "--set",
+        "env.scenario_steps=[3]",
+        "--run-dir",
+        "run",
+    )
+    manifest = RunStore(tmp_path / "run").read_manifest()
+    assert manifest.config.benchmark == "my_envs.windy:Gusty-v0"
+    assert manifest.config.env.failure.key == "out_of_range" and len(manifest.epochs) == 1
+    # the registered model knows its environment, failure predicate and step budget
+    model = "models:/gcurriculum-my_envs.windy-Gusty-v0-gc/1"
+    result = json.loads(cli("evaluate", "--model-uri", model, "--episodes", "8", "--json").stdout)
+    checkpoint = json.loads(
+        cli("evaluate", "--checkpoint", "run", "--episodes", "8", "--json").stdout
+    )
+    assert result == checkpoint and result["episodes"] == 8
+    assert set(result["outcomes"]) <= {"out_of_range", "timeout"}
+    cli("replay", "run/epochs/0001/curriculum.json", "--index", "0", "--model-uri", model)
