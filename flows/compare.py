@@ -12,11 +12,13 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
-from contextlib import nullcontext
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from datetime import datetime
 from pathlib import Path
 
-from prefect import flow, get_run_logger, task
+from prefect import flow, get_client, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
 from prefect.cache_policies import NO_CACHE
 from prefect_dask import DaskTaskRunner
@@ -164,6 +166,23 @@ def _serial(
     return done, failed, busy
 
 
+@contextmanager
+def _workers_share_this_api() -> Iterator[None]:
+    """Point the local Dask workers (spawned with this process's environment) at this
+    process's Prefect API. Without a ``PREFECT_API_URL``, each worker would start an ephemeral
+    Prefect server of its own, over the same database, and a worker killed by a signal would
+    leave it running."""
+    if os.environ.get("PREFECT_API_URL"):
+        yield
+        return
+    with get_client(sync_client=True) as client:
+        os.environ["PREFECT_API_URL"] = str(client.api_url).rstrip("/")
+    try:
+        yield
+    finally:
+        os.environ.pop("PREFECT_API_URL", None)
+
+
 @flow(name="compare-methods", log_prints=False)
 def compare_methods(
     compare: CompareConfig,
@@ -196,7 +215,8 @@ def compare_methods(
             "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
             "server, not a SQLite file"
         )
-    with serving(Path(directory)) if parallel else nullcontext():
+    shared_api = _workers_share_this_api() if parallel and address is None else nullcontext()
+    with serving(Path(directory)) if parallel else nullcontext(), shared_api:
         if parallel:
             grid = run_grid.with_options(task_runner=dask_runner(workers, address))
             done, failed, busy = grid(configs, run_dirs)

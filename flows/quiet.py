@@ -20,6 +20,9 @@ _DEFAULTS = {
     # print "XDG_RUNTIME_DIR is invalid" on headless machines
     "SDL_VIDEODRIVER": "dummy",
     "SDL_AUDIODRIVER": "dummy",
+    # with a tracking server, MLflow prints two "View run/experiment at" lines per run it ends;
+    # the run's own summary already names the MLflow run
+    "MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT": "true",
 }
 _BANNERS = ("Starting temporary server", "Stopping temporary server")
 

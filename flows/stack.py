@@ -152,6 +152,7 @@ class Stack:
     file from then on."""
 
     def __init__(self, root: Path, ports: dict[str, int] | None = None) -> None:
+        root = Path(root).absolute()  # the servers run in other directories (PostgreSQL: its own)
         self.root = root
         self._requested = {s.name: s.port for s in SERVICES if s.port is not None}
         self._requested.update(ports or {})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -85,10 +86,12 @@ def training_curve(records: Sequence[EpochRecord], path: Path, title: str) -> Pa
 
 
 def save_figure(fig: plt.Figure, axes: Sequence[plt.Axes], path: Path, title: str) -> Path:
-    """Grid on every axis, a title, tight layout, written as PNG and closed."""
+    """Grid on every axis, a title (wrapped to the figure's width), tight layout, written as
+    PNG and closed."""
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle(title)
+    width = max(40, int(fig.get_figwidth() * 11))  # characters of the default title font
+    fig.suptitle(textwrap.fill(title, width))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -87,7 +87,11 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         assert not any(x == y == "Running" for x, y in seen)
     finally:
         os.killpg(worker.pid, signal.SIGTERM)
-        worker.wait(timeout=60)
+        try:
+            worker.wait(timeout=60)
+        except subprocess.TimeoutExpired:  # a loaded machine: the worker's shutdown is slow
+            os.killpg(worker.pid, signal.SIGKILL)
+            worker.wait(timeout=60)
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     name = "gcurriculum-lunar-lander-gc"
     assert str(client.get_model_version_by_alias(name, "champion").version) == "1"

@@ -126,7 +126,9 @@ def test_the_gate_on_registered_policies_moves_the_aliases(mlflow_store: Path) -
     registry.set_champion(name, falls)
     scenarios = held_out_scenarios("hopper", 20)
     champion, challenger = registry.version_info(name, falls), registry.version_info(name, stands)
-    decision = evaluate_pair(champion, challenger, scenarios, GateConfig(), max_episode_steps=150)
+    decision = evaluate_pair(
+        champion, challenger, scenarios, GateConfig(), {"max_episode_steps": 150}
+    )
     assert decision.promote and decision.paired.only_champion_fails == 20
     assert decision.paired.only_challenger_fails == 0
     assert decision.p_value == pytest.approx(0.5**20)
@@ -136,7 +138,7 @@ def test_the_gate_on_registered_policies_moves_the_aliases(mlflow_store: Path) -
     assert str(client.get_model_version_by_alias(name, "champion").version) == stands
     assert str(client.get_model_version_by_alias(name, "previous-champion").version) == falls
     assert client.get_model_version(name, stands).tags["gate"] == "promoted"
-    back = evaluate_pair(challenger, champion, scenarios, GateConfig(), max_episode_steps=150)
+    back = evaluate_pair(challenger, champion, scenarios, GateConfig(), {"max_episode_steps": 150})
     assert not back.promote and back.p_value == 1.0
     lander = registry.VersionInfo(name, "9", "r", "lunar-lander", 0, None)
     with pytest.raises(registry.RegistryError, match="was trained on lunar-lander"):

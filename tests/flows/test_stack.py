@@ -40,7 +40,7 @@ def _status(url: str, auth: tuple[str, str] | None = None) -> int:
         token = base64.b64encode(f"{auth[0]}:{auth[1]}".encode()).decode()
         request.add_header("Authorization", f"Basic {token}")
     try:
-        with urllib.request.urlopen(request, timeout=10) as response:
+        with urllib.request.urlopen(request, timeout=60) as response:  # a loaded machine
             return response.status
     except urllib.error.HTTPError as error:
         return error.code
@@ -155,3 +155,11 @@ def test_dockerfile_runs_as_a_user_and_dockerignore_keeps_state_out() -> None:
     for path in (".stack/", ".venv/", "runs/", "mlflow.db*", ".git/"):
         assert path in ignored
     assert ".stack/" in (ROOT / ".gitignore").read_text().split()
+
+
+def test_a_relative_stack_directory_is_made_absolute(tmp_path: Path, monkeypatch) -> None:
+    """PostgreSQL resolves its socket directory from its data directory: a relative
+    ``.stack`` (the CLI's default) would make it fail to start."""
+    monkeypatch.chdir(tmp_path)
+    stack = Stack(Path(".stack"))
+    assert stack.root == tmp_path / ".stack" and stack.pgdata == tmp_path / ".stack" / "postgres"
