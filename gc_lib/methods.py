@@ -3,8 +3,8 @@
 GC and its ablations (paper, "Ablation Study") differ only in how the curriculum is made:
 
 - ``gc``: Genetic Curriculum. The GA searches for failures of the frozen policy; training
-  plays them one per episode, as ``ga.consumption`` says (by default a curriculum sized to
-  the epoch's expected episodes, in a seeded random order, cycling if the epoch outlasts it).
+  plays them one per episode, as ``ga.consumption`` says (by default in the order the search
+  found them, cycling if the epoch outlasts the curriculum).
 - ``gc-no-mutation``: the GA without mutation (it can only recombine its initial genes).
 - ``gc-no-crossover``: the GA without crossover (offspring are single-parent mutants).
 - ``random-failure``: fresh random populations every iteration, keeping the failures: a

@@ -187,8 +187,9 @@ class GAConfig(_Strict):
         "printed equation 1/(max L - L + 1), which favours longer ones) or 'uniform'.",
     )
     consumption: Consumption = Field(
-        "sized",
-        description="How training consumes a curriculum (gc, its ablations, spdl, fpo). "
+        "generation",
+        description="How training consumes a curriculum (gc, its ablations, spdl, fpo); the "
+        "default is the rule that failed least in the evidence experiment (docs/results.md). "
         "'generation': the curriculum_size failures in the order the search found them, one per "
         "episode (the paper's order; an epoch with fewer episodes than scenarios never plays the "
         "tail, which holds the evolved ones). 'shuffled': the same scenarios in a seeded random "

@@ -47,7 +47,9 @@ def _history(client: MlflowClient, run_id: str, key: str) -> list[tuple[int, flo
 
 
 def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Path) -> None:
-    config = build_config("lunar-lander", "smoke", method="gc", seed=3)
+    config = build_config(
+        "lunar-lander", "smoke", method="gc", seed=3, overrides={"ga.consumption": "sized"}
+    )
     summary = genetic_curriculum(config, str(mlflow_store / "run"))
     client = MlflowClient(tracking_uri())
 

@@ -110,10 +110,10 @@ def test_comparison_rows_from_methods_and_variants() -> None:
         seeds=2,
         variants=[
             Variant(
-                label="gc-generation",
+                label="gc-shuffled",
                 method="gc",
                 seeds=3,
-                overrides={"ga.consumption": "generation"},
+                overrides={"ga.consumption": "shuffled"},
             )
         ],
         preset="smoke",
@@ -122,13 +122,13 @@ def test_comparison_rows_from_methods_and_variants() -> None:
     configs = run_configs(spec)
     assert [(c.name, c.seed) for c in configs] == [
         ("base", 0),
-        ("gc-generation", 0),
+        ("gc-shuffled", 0),
         ("base", 1),
-        ("gc-generation", 1),
-        ("gc-generation", 2),
+        ("gc-shuffled", 1),
+        ("gc-shuffled", 2),
     ]
-    assert configs[1].label == "gc-generation" and configs[0].label is None
-    assert configs[1].ga.consumption == "generation" and configs[0].ga.consumption == "sized"
+    assert configs[1].label == "gc-shuffled" and configs[0].label is None
+    assert configs[1].ga.consumption == "shuffled" and configs[0].ga.consumption == "generation"
     assert all(c.epochs == 1 for c in configs)
     with pytest.raises(ValidationError, match="row labels must be distinct"):
         CompareConfig(
