@@ -7,7 +7,6 @@ and exits with code 2, with nothing written to MLflow or the run directory.
 from __future__ import annotations
 
 import os
-import sys
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -145,17 +144,6 @@ def _check_environment(config: RunConfig) -> None:
             f"env_id: {config.benchmark} has a {type(space).__name__} action space; the base "
             f"algorithms ({config.agent.algorithm.upper()}, SAC / TD3) need a Box"
         )
-
-
-def _import_from_working_directory() -> None:
-    """Let ``my_envs.windy:WindyCart-v0`` and ``function=my_envs.windy:fn`` name a module in the
-    working directory, as ``python -m`` would, here and in the worker processes."""
-    cwd = os.getcwd()
-    if cwd not in sys.path:
-        sys.path.insert(0, cwd)
-    paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
-    if cwd not in paths:
-        os.environ["PYTHONPATH"] = os.pathsep.join([cwd, *filter(None, paths)])
 
 
 def _read_spec(path: Path) -> dict[str, Any]:
@@ -569,7 +557,6 @@ register_stack_commands(app)
 
 
 def main() -> None:
-    _import_from_working_directory()
     app()
 
 

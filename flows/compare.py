@@ -78,7 +78,7 @@ def tabulate(
     files = write_comparison(runs, compare.labels(), Path(directory), title)
     run_id = tracking.log_comparison(compare, files)
     create_table_artifact(
-        key=f"{compare.benchmark}-comparison",
+        key=artifact_key(f"{compare.benchmark}-comparison"),
         table=[row.model_dump(exclude={"run_ids"}) for row in files.rows],
         description=f"Reward and failure rate per method ({title})",
     )

@@ -175,6 +175,7 @@ def comparison_curves(
             ax.plot(x, mean, color=color, marker=marker, markersize=4, label=name)
             ax.fill_between(x, mean - se, mean + se, color=color, alpha=0.2)
     axes[0].set(xlabel="training steps", ylabel="test failure rate (%)", ylim=(0, 100))
+    axes[0].xaxis.set_major_formatter(_thousands)
     axes[1].set(
         xlabel="environment steps (training + search, log scale)",
         ylabel="test failure rate (%)",
@@ -186,6 +187,14 @@ def comparison_curves(
 
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+
+
+@plt.FuncFormatter
+def _thousands(value: float, _position: int) -> str:
+    """Axis ticks as 50k, 1.5M: long step counts overlap otherwise."""
+    if abs(value) >= 1e6:
+        return f"{value / 1e6:g}M"
+    return f"{value / 1e3:g}k" if abs(value) >= 1e3 else f"{value:g}"
 
 
 def method_style(index: int) -> tuple[tuple[float, ...], str]:

@@ -23,7 +23,10 @@ and the environment.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from collections.abc import Callable, Sequence
+from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
@@ -37,11 +40,28 @@ from schemas.config import FailureSpec
 FailureFunction = Callable[..., bool]
 
 
+def import_user_module(name: str) -> ModuleType:
+    """Import a user's module (of ``module:EnvId`` or ``function=module:fn``); one that is not
+    importable as installed is looked for in the working directory too, as ``python -m``
+    would, without putting that directory ahead of installed packages for anything else."""
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as error:
+        if error.name is None or not name.startswith(error.name):
+            raise  # the module exists; something it imports is missing
+    cwd = os.getcwd()
+    sys.path.insert(0, cwd)
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.remove(cwd)
+
+
 def load_function(path: str) -> FailureFunction:
     """``package.module:function`` → the function; `ValueError` in one line if it is not."""
     module_name, _, name = path.partition(":")
     try:
-        function = getattr(importlib.import_module(module_name), name)
+        function = getattr(import_user_module(module_name), name)
     except (ImportError, AttributeError) as error:
         raise ValueError(f"env.failure.function: cannot import {path} ({error})") from None
     if not callable(function):
@@ -64,6 +84,8 @@ class GymScenarioEnv(gym.Wrapper):
         if max_episode_steps is not None:
             kwargs["max_episode_steps"] = max_episode_steps
         try:
+            if ":" in env_id:  # gymnasium imports it too; this finds it in the working directory
+                import_user_module(env_id.partition(":")[0])
             env = gym.make(env_id, **kwargs)
         except gym.error.Error as error:
             raise ValueError(f"env_id: cannot make {env_id!r} ({error})") from None

@@ -15,9 +15,11 @@ import pytest
 from mlflow import MlflowClient
 
 import tests.envs.gusty
+from flows.compare import compare_methods
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.run_store import RunStore
 from gc_lib.training import env_kwargs_of_record
+from schemas.config import CompareConfig, FailureSpec
 from schemas.presets import build_config
 from tasks import registry
 from tasks.tracking import load_registered_policy, tracking_uri
@@ -120,3 +122,20 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     assert result == checkpoint and result["episodes"] == 8
     assert set(result["outcomes"]) <= {"out_of_range", "timeout"}
     cli("replay", "run/epochs/0001/curriculum.json", "--index", "0", "--model-uri", model)
+
+
+def test_every_genome_method_runs_on_a_stock_environment(mlflow_store: Path) -> None:
+    """gc's ablations, single-run and base need nothing of Pendulum but its np_random draws."""
+    methods = ["base", "gc-no-mutation", "gc-no-crossover", "random-failure", "single-run"]
+    spec = CompareConfig(
+        benchmark="Pendulum-v1",
+        methods=methods,
+        preset="smoke",
+        overrides={"epochs": 1, "env.failure": {"kind": "return_below", "threshold": -400.0}},
+    )
+    summary = compare_methods(spec, str(mlflow_store / "cmp"), workers=1)
+    assert summary.failed == [] and [r.label for r in summary.rows] == methods
+    for run in summary.runs:
+        manifest = RunStore(run.run_dir).read_manifest()
+        assert manifest.config.env.failure == FailureSpec(kind="return_below", threshold=-400.0)
+        assert manifest.epochs[0].evaluation.episodes == 8
