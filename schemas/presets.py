@@ -123,18 +123,25 @@ def _demo(
 
 _SAC_WALKER_DEMO = {**_SAC_DEMO, "learning_starts": 2_000}
 
+
+def _demo_100k(*, agent: dict[str, Any]) -> dict[str, Any]:
+    """10 epochs × 10 000 steps with validation and a 1000-scenario final test: where a
+    LunarLander-sized task starts to be solved on 2 CPU cores."""
+    return {
+        "epochs": 10,
+        "steps_per_epoch": 10_000,
+        "test_set_size": 200,
+        "validation_set_size": 200,
+        "final_test_set_size": 1000,
+        "agent": agent,
+        "ga": _ga(population=100, curriculum=100, max_iterations=5),
+    }
+
+
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "lunar-lander": {
         "paper": _paper(epochs=80, steps=10_000, test=2500, agent=_SAC_PAPER, curriculum=100),
-        "demo": {
-            "epochs": 10,
-            "steps_per_epoch": 10_000,
-            "test_set_size": 200,
-            "validation_set_size": 200,
-            "final_test_set_size": 1000,
-            "agent": _SAC_DEMO,
-            "ga": _ga(population=100, curriculum=100, max_iterations=5),
-        },
+        "demo": _demo_100k(agent=_SAC_DEMO),
         "smoke": _smoke(algorithm="sac", max_episode_steps=120),
     },
     "bipedal-walker-hardcore": {
@@ -175,15 +182,7 @@ _SAC_GENERIC: dict[str, Any] = {  # SB3's SAC defaults, on [64, 64] nets
 }
 
 GENERIC_PRESETS: dict[str, dict[str, Any]] = {
-    "demo": {
-        "epochs": 10,
-        "steps_per_epoch": 10_000,
-        "test_set_size": 200,
-        "validation_set_size": 200,
-        "final_test_set_size": 1000,
-        "agent": _SAC_GENERIC,
-        "ga": _ga(population=100, curriculum=100, max_iterations=5),
-    },
+    "demo": _demo_100k(agent=_SAC_GENERIC),
     "smoke": {**_smoke(algorithm="sac", max_episode_steps=100)},
 }
 """Presets of a gymnasium environment (any ``--env-id``): SAC with SB3's defaults. ``paper``

@@ -32,7 +32,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from gc_lib.benchmarks.scenario_env import SEED_SPACE
+from gc_lib.benchmarks.scenario_env import ScenarioMixin
 from gc_lib.tape import GeneTape, TapeGenerator, noise_stream
 from schemas import Genome
 from schemas.config import FailureSpec
@@ -110,19 +110,7 @@ class GymScenarioEnv(gym.Wrapper):
         self._t = 0
         self._return = 0.0
 
-    def _resolve_genome(self, seed: int | None, options: dict[str, Any] | None) -> Genome:
-        if seed is not None:
-            self._seed_source = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
-        raw = (options or {}).get("genome")
-        if raw is None:
-            genome_seed = seed if seed is not None else int(self._seed_source.integers(SEED_SPACE))
-            return Genome(benchmark=self.benchmark_id, seed=genome_seed)
-        genome = raw if isinstance(raw, Genome) else Genome.model_validate(raw)
-        if genome.benchmark != self.benchmark_id:
-            raise ValueError(
-                f"genome is for benchmark {genome.benchmark!r}, this env is {self.benchmark_id!r}"
-            )
-        return genome
+    _resolve_genome = ScenarioMixin._resolve_genome  # the same genome / seed rules
 
     def _draw_scenario(self) -> None:
         self.env.unwrapped.np_random = TapeGenerator(self.tape, owner=self.benchmark_id)  # type: ignore[assignment]
