@@ -14,6 +14,7 @@ from gc_lib.comparison import ablation_markdown, comparison_curves, method_resul
 from gc_lib.curriculum_map import curricula_tsne
 from gc_lib.reporting import epochs_markdown
 from gc_lib.run_store import RunStore
+from schemas import Genome
 from schemas.results import MethodResult, RunSummary
 
 TSNE_BACKGROUND = 300
@@ -31,6 +32,16 @@ class ComparisonFiles:
     tsne: Path | None
 
 
+def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
+    """Test scenarios of the first run that kept its test set (a run record copied without
+    its scenario files, as docs/results keeps them, has none: the map then has no background)."""
+    for run in runs:
+        store = RunStore(run.run_dir)
+        if store.test_set_path.exists():
+            return store.read_test_set()[:TSNE_BACKGROUND]
+    return []
+
+
 def write_comparison(
     runs: Sequence[RunSummary],
     labels: Sequence[str],
@@ -44,7 +55,7 @@ def write_comparison(
     benchmark = runs[0].benchmark
     directory.mkdir(parents=True, exist_ok=True)
     curves = comparison_curves(runs, labels, directory / "curves.png", title)
-    background = RunStore(runs[0].run_dir).read_test_set()[:TSNE_BACKGROUND]
+    background = _tsne_background(runs)
     tsne = curricula_tsne(
         runs, labels, background, directory / "tsne.png", f"{title}: curricula (tSNE)"
     )

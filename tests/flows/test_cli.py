@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -257,6 +258,14 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     assert f"| gc | 1 | {final.mean_reward:.2f} ± {final.reward_stderr:.2f} |" in text
     for figure in ("curves.png", "tsne.png"):
         assert (root / "report" / figure).stat().st_size > 1000
+    # a run record (its manifest alone, as docs/results keeps one) gives the same table
+    (root / "record").mkdir(exist_ok=True)
+    shutil.copy(root / "run" / "manifest.json", root / "record" / "manifest.json")
+    record = _cli("report", "record", "--out", "report-record", cwd=root)
+    assert record.returncode == 0, record.stderr
+    table = text.split("## Ablation")[0]
+    assert (root / "report-record" / "results.md").read_text().split("## Ablation")[0] == table
+    assert not (root / "report-record" / "tsne.png").exists()
     missing = _cli("report", "nowhere", "--out", "report2", cwd=root)
     assert missing.returncode == 2 and "no manifest.json in nowhere" in missing.stderr
     assert not (root / "report2").exists()

@@ -9,12 +9,13 @@ must agree, with exactly one point per metric per epoch.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 import signal
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -41,18 +42,30 @@ def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
     )
 
 
-def _kill_when(process: subprocess.Popen[str], pattern: str, delay: float = 0.0) -> bool:
-    """SIGKILL the process group once a log line contains ``pattern`` (after ``delay`` s);
-    False if the process ended first."""
+def _killpg(pid: int) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(pid, signal.SIGKILL)
+
+
+def _kill_when(
+    process: subprocess.Popen[str], pattern: str, delay: float = 0.0, at_latest: str = ""
+) -> bool:
+    """SIGKILL the process group ``delay`` s after a log line contains ``pattern``, or at once
+    when a line containing ``at_latest`` comes first (a fast machine must not run past the
+    stretch the kill is meant for); False if the process ended on its own."""
     assert process.stderr is not None
+    timer: threading.Timer | None = None
     for line in process.stderr:
-        if pattern in line:
-            time.sleep(delay)
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(timeout=60)
-            return True
+        if timer is None and pattern in line:
+            timer = threading.Timer(delay, _killpg, (process.pid,))
+            timer.start()
+            if not delay:
+                timer.join()
+        elif timer is not None and at_latest and at_latest in line:
+            timer.cancel()
+            _killpg(process.pid)
     process.wait(timeout=60)
-    return False
+    return timer is not None and process.returncode == -signal.SIGKILL
 
 
 def _without_timing(value: object) -> object:
@@ -67,17 +80,20 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path
     reference = _start(["train", *ARGS, "--run-dir", "reference"], tmp_path)
     assert reference.wait(timeout=600) == 0
     rng = random.Random(0)
+    # a random moment of epoch 2's evaluation, as long as it took in the reference run
+    evaluation = RunStore(tmp_path / "reference").read_manifest().epochs[1].eval_seconds
     kills = [
         ("epoch 1/3 · GA iteration 1/", 0.0),  # in the GA
         ("epoch 1/3 · training 150/300", 0.0),  # in training
         ("epoch 2/3 · training 300/300", 0.0),  # trained, evaluation and commit to come
-        ("epoch 2/3 · training 300/300", rng.uniform(0.5, 2.5)),  # somewhere in evaluation
+        ("epoch 2/3 · training 300/300", rng.uniform(0.1, 0.9) * evaluation),  # in evaluation
         ("epoch 3/3 · test failure rate", 0.0),  # just after the commit and its logging
     ]
     command = ["train", *ARGS, "--run-dir", "run"]
     killed = 0
     for pattern, delay in kills:
-        killed += _kill_when(_start(command, tmp_path), pattern, delay)
+        stretch_end = "epoch 2/3 · test failure rate" if delay else ""
+        killed += _kill_when(_start(command, tmp_path), pattern, delay, stretch_end)
         command = ["resume", "run", "--no-register"]
     assert killed == len(kills)
     assert _start(command, tmp_path).wait(timeout=600) == 0

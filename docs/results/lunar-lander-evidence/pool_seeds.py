@@ -1,0 +1,172 @@
+"""Pool the evidence experiment over all its seeds: the run records kept in this directory
+(``runs/<label>-seed<k>/manifest.json``, copied from the run directories) together with the
+seeds an earlier report printed but whose run directories were not kept (``results.md`` as
+committed at a git revision, read with ``git show``).
+
+    .venv/bin/python docs/results/lunar-lander-evidence/pool_seeds.py [--earlier ebdb96d]
+
+writes ``pooled.md`` next to this file and prints it. What is exact and what is not:
+
+- per-seed final and selected failure rates and selected epochs: exact (the earlier report
+  prints every seed's value; 1000 test scenarios, so 0.1 % steps);
+- rewards and the AUC were printed only as mean ± s.e.: for two seeds those are the two values
+  m - s and m + s (which seed had which is lost, and nothing here needs it), for one seed the
+  mean itself — exact to the printed precision (0.005); a row of more than two earlier seeds
+  cannot be recovered and is refused.
+
+A seed present in both sources is refused too (it would count twice).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+from pathlib import Path
+
+from gc_lib.comparison import _estimate, method_results, results_markdown
+from gc_lib.run_store import RunStore
+from schemas.results import MethodResult, RunSummary, SeedEstimate
+
+HERE = Path(__file__).resolve().parent
+REPORT = "docs/results/lunar-lander-evidence/results.md"
+_SINGLE_SE = (
+    ("reward", 2, 1.0),
+    ("failure_rate", 3, 0.01),
+    ("selected_failure_rate", 5, 0.01),
+    ("selected_reward", 8, 1.0),
+    ("failure_auc", 9, 0.01),
+)
+"""Columns whose printed s.e. (a test-set error for a one-seed row) is kept for such a row."""
+_VALUE = re.compile(r"^(-?[\d.]+) ± ([\d.]+)$")
+
+
+def _mean_se(cell: str) -> tuple[float, float]:
+    match = _VALUE.match(cell.strip())
+    if match is None:
+        raise ValueError(f"not 'mean ± s.e.': {cell!r}")
+    return float(match[1]), float(match[2])
+
+
+def _values(cell: str, seeds: int, scale: float = 1.0) -> list[float]:
+    """The values of ``seeds`` seeds whose mean ± s.e. the cell prints."""
+    mean, se = _mean_se(cell)
+    if seeds == 1:
+        return [mean * scale]
+    if seeds == 2:
+        return [(mean - se) * scale, (mean + se) * scale]
+    raise ValueError(f"{seeds} seeds cannot be recovered from a mean ± s.e. ({cell!r})")
+
+
+def earlier_rows(revision: str) -> dict[str, dict[str, list[float] | list[int]]]:
+    """Per label, the earlier report's per-seed values (seed order 0, 1, ...)."""
+    text = subprocess.run(
+        ["git", "show", f"{revision}:{REPORT}"], check=True, capture_output=True, text=True
+    ).stdout
+    rows: dict[str, dict[str, list[float] | list[int]]] = {}
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| method | seeds |"))
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        label, seeds = cells[0], int(cells[1])
+        rows[label] = {
+            **{f"{key}_se": _mean_se(cells[i])[1] * scale for key, i, scale in _SINGLE_SE},
+            "reward": _values(cells[2], seeds),
+            "failure_rate": [float(v) / 100 for v in cells[4].split(" / ")],
+            "selected_failure_rate": [float(v) / 100 for v in cells[6].split(" / ")],
+            "selected_epochs": [int(v) for v in cells[7].split(", ")],
+            "selected_reward": _values(cells[8], seeds),
+            "failure_auc": _values(cells[9], seeds, scale=0.01),
+        }
+    return rows
+
+
+def kept_runs(root: Path) -> list[RunSummary]:
+    """The kept run records, labelled by their directory name (``<label>-seed<k>``)."""
+    runs = []
+    for manifest in sorted(root.glob("*/manifest.json")):
+        label = re.sub(r"-seed\d+$", "", manifest.parent.name)
+        runs.append(RunStore(manifest.parent).summary().model_copy(update={"label": label}))
+    return [r for r in runs if r.final_test is not None]
+
+
+def pooled(earlier: dict[str, dict], runs: list[RunSummary]) -> list[MethodResult]:
+    """One row per label over the earlier seeds and the kept runs' seeds, in seed order."""
+    labels = list(dict.fromkeys([*earlier, *(r.label for r in runs)]))
+    kept = {row.label: row for row in method_results(runs, labels)} if runs else {}
+    rows = []
+    for label in labels:
+        old, new = earlier.get(label, {}), kept.get(label)
+        n_old = len(old.get("failure_rate", []))
+        seeds_new = sorted(r.seed for r in runs if r.label == label)
+        if set(range(n_old)) & set(seeds_new):
+            raise ValueError(f"{label}: seeds {seeds_new} overlap the earlier seeds 0..{n_old - 1}")
+        seeds = n_old + len(seeds_new)
+
+        def estimate(key: str, old: dict = old, new: MethodResult | None = new) -> SeedEstimate:
+            values = old.get(key, []) + (getattr(new, key).per_seed if new else [])
+            single = old.get(f"{key}_se", 0.0) if new is None else getattr(new, key).stderr
+            return _estimate(values, single)
+
+        rows.append(
+            MethodResult(
+                label=label,
+                method=new.method if new else label,
+                seeds=seeds,
+                run_ids=new.run_ids if new else [],
+                test_scenarios=1000,
+                reward=estimate("reward"),
+                failure_rate=estimate("failure_rate"),
+                selected_reward=estimate("selected_reward"),
+                selected_failure_rate=estimate("selected_failure_rate"),
+                selected_epochs=old.get("selected_epochs", [])
+                + (new.selected_epochs if new else []),
+                failure_auc=estimate("failure_auc"),
+                mean_genetic_distance=0.0,
+                curriculum_genetic_distance=0.0,
+                env_steps=0.0,
+                stderr_over="seeds" if seeds > 1 else "test set",
+            )
+        )
+    return rows
+
+
+def effect(rows: list[MethodResult], method: str, baseline: str) -> str:
+    """The paper's claim for one pair: failure rate at most half, s.e. intervals apart, reward
+    not lower."""
+    by = {r.label: r for r in rows}
+    a, b = by[method], by[baseline]
+    fa, fb = a.failure_rate, b.failure_rate
+    apart = fa.mean + fa.stderr < fb.mean - fb.stderr
+    ratio = fa.mean / fb.mean if fb.mean else float("nan")
+    return (
+        f"{method} vs {baseline} ({a.seeds} and {b.seeds} seeds): final failure rate "
+        f"{100 * fa.mean:.1f} % vs {100 * fb.mean:.1f} % (ratio {ratio:.2f}; at most half: "
+        f"{'yes' if ratio <= 0.5 else 'no'}); s.e. intervals apart: {'yes' if apart else 'no'}; "
+        f"reward {a.reward.mean:.1f} vs {b.reward.mean:.1f} "
+        f"(not lower: {'yes' if a.reward.mean >= b.reward.mean else 'no'})"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--earlier", default="ebdb96d", help="git revision of the earlier report")
+    args = parser.parse_args()
+    rows = pooled(earlier_rows(args.earlier), kept_runs(HERE / "runs"))
+    lines = [
+        "# LunarLander evidence, all seeds pooled\n",
+        f"Written by `python docs/results/lunar-lander-evidence/pool_seeds.py --earlier "
+        f"{args.earlier}`: seeds 0-1 (random-failure, gc-shuffled, gc-mix, gc-seeded, "
+        "gc-latest: seed 0) from the report at that revision, later seeds from `runs/`.\n",
+        results_markdown(rows, "lunar-lander"),
+        *(f"- {effect(rows, m, 'base')}" for m in ("gc-generation", "random-failure")),
+    ]
+    text = "\n".join(lines) + "\n"
+    (HERE / "pooled.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
