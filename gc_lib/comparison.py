@@ -18,7 +18,7 @@ def _stderr(values: np.ndarray) -> float:
     return float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
 
 
-def _estimate(values: Sequence[float], single_stderr: float) -> SeedEstimate:
+def seed_estimate(values: Sequence[float], single_stderr: float) -> SeedEstimate:
     """Mean and s.e. over seeds (``single_stderr``, a test-set error, for one seed)."""
     arr = np.asarray(values, dtype=np.float64)
     stderr = _stderr(arr) if len(arr) > 1 else single_stderr
@@ -70,18 +70,18 @@ def method_results(runs: Sequence[RunSummary], labels: Sequence[str]) -> list[Me
                 seeds=len(group),
                 run_ids=[r.mlflow_run_id for r in group],
                 test_scenarios=final[0].episodes,
-                reward=_estimate([f.mean_reward for f in final], final[0].reward_stderr),
-                failure_rate=_estimate(
+                reward=seed_estimate([f.mean_reward for f in final], final[0].reward_stderr),
+                failure_rate=seed_estimate(
                     [f.failure_rate for f in final], final[0].failure_rate_stderr
                 ),
-                selected_reward=_estimate(
+                selected_reward=seed_estimate(
                     [f.mean_reward for f in selected], selected[0].reward_stderr
                 ),
-                selected_failure_rate=_estimate(
+                selected_failure_rate=seed_estimate(
                     [f.failure_rate for f in selected], selected[0].failure_rate_stderr
                 ),
                 selected_epochs=[r.selected_epoch for r in group],
-                failure_auc=_estimate([failure_auc(r) for r in group], 0.0),
+                failure_auc=seed_estimate([failure_auc(r) for r in group], 0.0),
                 mean_genetic_distance=float(
                     np.mean([e.train.mean_genetic_distance for e in epochs])
                 ),

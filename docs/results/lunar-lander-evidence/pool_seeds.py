@@ -23,13 +23,16 @@ import argparse
 import re
 import subprocess
 from pathlib import Path
+from types import SimpleNamespace
 
-from gc_lib.comparison import _estimate, method_results, results_markdown
+from gc_lib.comparison import comparison_curves, method_results, results_markdown, seed_estimate
 from gc_lib.run_store import RunStore
 from schemas.results import MethodResult, RunSummary, SeedEstimate
 
 HERE = Path(__file__).resolve().parent
 REPORT = "docs/results/lunar-lander-evidence/results.md"
+CURVE_ROWS = ("gc-generation", "base", "random-failure")
+"""The rows the pooled curves show (every row is in the table)."""
 _SINGLE_SE = (
     ("reward", 2, 1.0),
     ("failure_rate", 3, 0.01),
@@ -58,11 +61,40 @@ def _values(cell: str, seeds: int, scale: float = 1.0) -> list[float]:
     raise ValueError(f"{seeds} seeds cannot be recovered from a mean ± s.e. ({cell!r})")
 
 
-def earlier_rows(revision: str) -> dict[str, dict[str, list[float] | list[int]]]:
-    """Per label, the earlier report's per-seed values (seed order 0, 1, ...)."""
-    text = subprocess.run(
+def _earlier_report(revision: str) -> str:
+    return subprocess.run(
         ["git", "show", f"{revision}:{REPORT}"], check=True, capture_output=True, text=True
     ).stdout
+
+
+def earlier_curves(text: str, steps_per_epoch: int = 10_000) -> list[SimpleNamespace]:
+    """The earlier runs' per-epoch test failure rates and environment steps, from the report's
+    per-run tables, shaped as the `RunSummary` fields `comparison_curves` reads."""
+    runs = []
+    for section in re.split(r"^## ", text, flags=re.M)[1:]:
+        head = re.match(r"(\S+), seed (\d+) \(", section)
+        if head is None:
+            continue
+        epochs = []
+        for line in section.splitlines():
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if not line.startswith("|") or not cells[0].isdigit():
+                continue
+            epoch = int(cells[0])
+            epochs.append(
+                SimpleNamespace(
+                    evaluation=SimpleNamespace(failure_rate=_mean_se(cells[1])[0] / 100),
+                    env_steps_total=int(cells[7]),
+                    train=SimpleNamespace(total_steps=epoch * steps_per_epoch),
+                )
+            )
+        runs.append(SimpleNamespace(label=head[1], seed=int(head[2]), epochs=epochs))
+    return runs
+
+
+def earlier_rows(revision: str) -> dict[str, dict[str, list[float] | list[int]]]:
+    """Per label, the earlier report's per-seed values (seed order 0, 1, ...)."""
+    text = _earlier_report(revision)
     rows: dict[str, dict[str, list[float] | list[int]]] = {}
     lines = text.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("| method | seeds |"))
@@ -108,7 +140,7 @@ def pooled(earlier: dict[str, dict], runs: list[RunSummary]) -> list[MethodResul
         def estimate(key: str, old: dict = old, new: MethodResult | None = new) -> SeedEstimate:
             values = old.get(key, []) + (getattr(new, key).per_seed if new else [])
             single = old.get(f"{key}_se", 0.0) if new is None else getattr(new, key).stderr
-            return _estimate(values, single)
+            return seed_estimate(values, single)
 
         rows.append(
             MethodResult(
@@ -150,11 +182,26 @@ def effect(rows: list[MethodResult], method: str, baseline: str) -> str:
     )
 
 
+def _check_recovery(earlier: dict[str, dict], text: str) -> None:
+    """The earlier seeds alone, pooled, must print the earlier table line for line."""
+    table = results_markdown(pooled(earlier, []), "lunar-lander").splitlines()[2:]
+    lines = text.splitlines()
+    start = lines.index(table[0])
+    if lines[start : start + len(table)] != table:
+        raise SystemExit("the earlier report's table is not recovered exactly from its values")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--earlier", default="ebdb96d", help="git revision of the earlier report")
     args = parser.parse_args()
-    rows = pooled(earlier_rows(args.earlier), kept_runs(HERE / "runs"))
+    earlier = earlier_rows(args.earlier)
+    _check_recovery(earlier, _earlier_report(args.earlier))
+    runs = kept_runs(HERE / "runs")
+    rows = pooled(earlier, runs)
+    curves = [*earlier_curves(_earlier_report(args.earlier)), *runs]
+    title = "lunar-lander: the issue's rows over all their seeds"
+    comparison_curves(curves, CURVE_ROWS, HERE / "pooled-curves.png", title)
     lines = [
         "# LunarLander evidence, all seeds pooled\n",
         f"Written by `python docs/results/lunar-lander-evidence/pool_seeds.py --earlier "
@@ -162,6 +209,8 @@ def main() -> None:
         "gc-latest: seed 0) from the report at that revision, later seeds from `runs/`.\n",
         results_markdown(rows, "lunar-lander"),
         *(f"- {effect(rows, m, 'base')}" for m in ("gc-generation", "random-failure")),
+        "",
+        "![test failure rate per epoch (200 scenarios), mean ± s.e. over seeds](pooled-curves.png)",
     ]
     text = "\n".join(lines) + "\n"
     (HERE / "pooled.md").write_text(text)
