@@ -182,6 +182,33 @@ def effect(rows: list[MethodResult], method: str, baseline: str) -> str:
     )
 
 
+def runs_markdown(curves: list, rows: list[MethodResult]) -> str:
+    """Per run of the curve rows: when it started landing (first epoch under 50 % test
+    failures) and, for kept runs, how its final policy failed on the 1000 test scenarios."""
+    final = {(r.label, i): v for r in rows for i, v in enumerate(r.failure_rate.per_seed)}
+    lines = [
+        "| row | seed | first epoch < 50 % failures | final failure (%) "
+        "| final failures: crashed / timeout (hovering) / out of bounds |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for label in CURVE_ROWS:
+        for run in sorted((r for r in curves if r.label == label), key=lambda r: r.seed):
+            rates = [e.evaluation.failure_rate for e in run.epochs]
+            first = next((i + 1 for i, f in enumerate(rates) if f < 0.5), None)
+            outcomes = "—"
+            if getattr(run, "final_test", None) is not None:
+                o = run.final_test.final.outcomes
+                outcomes = " / ".join(
+                    str(o.get(k, 0)) for k in ("crashed", "timeout", "out_of_bounds")
+                )
+            index = sorted(r.seed for r in curves if r.label == label).index(run.seed)
+            lines.append(
+                f"| {label} | {run.seed} | {first or 'never'} "
+                f"| {100 * final[(label, index)]:.1f} | {outcomes} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 def _check_recovery(earlier: dict[str, dict], text: str) -> None:
     """The earlier seeds alone, pooled, must print the earlier table line for line."""
     table = results_markdown(pooled(earlier, []), "lunar-lander").splitlines()[2:]
@@ -210,6 +237,8 @@ def main() -> None:
         results_markdown(rows, "lunar-lander"),
         *(f"- {effect(rows, m, 'base')}" for m in ("gc-generation", "random-failure")),
         "",
+        "## Each run of those rows\n",
+        runs_markdown(curves, rows),
         "![test failure rate per epoch (200 scenarios), mean ± s.e. over seeds](pooled-curves.png)",
     ]
     text = "\n".join(lines) + "\n"
