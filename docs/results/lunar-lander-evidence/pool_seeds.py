@@ -171,12 +171,14 @@ def effect(rows: list[MethodResult], method: str, baseline: str) -> str:
     by = {r.label: r for r in rows}
     a, b = by[method], by[baseline]
     fa, fb = a.failure_rate, b.failure_rate
-    apart = fa.mean + fa.stderr < fb.mean - fb.stderr
+    apart = "yes" if fa.mean + fa.stderr < fb.mean - fb.stderr else "no"
+    if min(a.seeds, b.seeds) < 2:
+        apart = "— (a one-seed row has only its test-set s.e.)"
     ratio = fa.mean / fb.mean if fb.mean else float("nan")
     return (
         f"{method} vs {baseline} ({a.seeds} and {b.seeds} seeds): final failure rate "
         f"{100 * fa.mean:.1f} % vs {100 * fb.mean:.1f} % (ratio {ratio:.2f}; at most half: "
-        f"{'yes' if ratio <= 0.5 else 'no'}); s.e. intervals apart: {'yes' if apart else 'no'}; "
+        f"{'yes' if ratio <= 0.5 else 'no'}); s.e. intervals apart: {apart}; "
         f"reward {a.reward.mean:.1f} vs {b.reward.mean:.1f} "
         f"(not lower: {'yes' if a.reward.mean >= b.reward.mean else 'no'})"
     )
