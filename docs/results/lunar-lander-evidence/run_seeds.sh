@@ -1,5 +1,6 @@
 #!/bin/bash
-# The evidence runs of seeds 2-4 (and random-failure seeds 1-2), as they were run: one lane of
+# The evidence runs of seeds 2-4 (and random-failure seeds 1-2), as they were run (there through
+# `python -m flows.cli`, the same entry point, from a clone at 2ac4046): one lane of
 # runs one after another per core, two lanes at once, each lane with its own MLflow SQLite file
 # and Prefect home (two processes never share one). The overrides are spec.toml's, so a run
 # here is the run `gcurriculum compare --spec .../spec.toml` makes for that row and seed.
