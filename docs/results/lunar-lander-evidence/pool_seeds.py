@@ -92,9 +92,8 @@ def earlier_curves(text: str, steps_per_epoch: int = 10_000) -> list[SimpleNames
     return runs
 
 
-def earlier_rows(revision: str) -> dict[str, dict[str, list[float] | list[int]]]:
+def earlier_rows(text: str) -> dict[str, dict[str, list[float] | list[int]]]:
     """Per label, the earlier report's per-seed values (seed order 0, 1, ...)."""
-    text = _earlier_report(revision)
     rows: dict[str, dict[str, list[float] | list[int]]] = {}
     lines = text.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("| method | seeds |"))
@@ -194,6 +193,7 @@ def runs_markdown(curves: list, rows: list[MethodResult]) -> str:
         "|---|---:|---:|---:|---|",
     ]
     for label in CURVE_ROWS:
+        seeds = sorted(r.seed for r in curves if r.label == label)
         for run in sorted((r for r in curves if r.label == label), key=lambda r: r.seed):
             rates = [e.evaluation.failure_rate for e in run.epochs]
             first = next((i + 1 for i, f in enumerate(rates) if f < 0.5), None)
@@ -203,10 +203,9 @@ def runs_markdown(curves: list, rows: list[MethodResult]) -> str:
                 outcomes = " / ".join(
                     str(o.get(k, 0)) for k in ("crashed", "timeout", "out_of_bounds")
                 )
-            index = sorted(r.seed for r in curves if r.label == label).index(run.seed)
             lines.append(
                 f"| {label} | {run.seed} | {first or 'never'} "
-                f"| {100 * final[(label, index)]:.1f} | {outcomes} |"
+                f"| {100 * final[(label, seeds.index(run.seed))]:.1f} | {outcomes} |"
             )
     return "\n".join(lines) + "\n"
 
@@ -224,11 +223,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--earlier", default="ebdb96d", help="git revision of the earlier report")
     args = parser.parse_args()
-    earlier = earlier_rows(args.earlier)
-    _check_recovery(earlier, _earlier_report(args.earlier))
+    report = _earlier_report(args.earlier)
+    earlier = earlier_rows(report)
+    _check_recovery(earlier, report)
     runs = kept_runs(HERE / "runs")
     rows = pooled(earlier, runs)
-    curves = [*earlier_curves(_earlier_report(args.earlier)), *runs]
+    curves = [*earlier_curves(report), *runs]
     title = "lunar-lander: the issue's rows over all their seeds"
     comparison_curves(curves, CURVE_ROWS, HERE / "pooled-curves.png", title)
     lines = [
