@@ -352,13 +352,12 @@ def evaluate(
         loaded = _load_policy(model_uri, checkpoint, benchmark)
     except _policy_errors() as error:
         raise fail(str(error)) from None
-    import torch
-
     from gc_lib.evaluation import summarize
     from gc_lib.rollout import RolloutPool
     from gc_lib.scenarios import held_out_scenarios
+    from gc_lib.threads import single_core
 
-    torch.set_num_threads(1)
+    single_core()
     bench = loaded.benchmark or "lunar-lander"
     steps = max_episode_steps or loaded.max_episode_steps or EPISODE_BUDGETS.get(bench)
     options = {**loaded.env_options, **({"max_episode_steps": steps} if steps else {})}

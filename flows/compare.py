@@ -98,14 +98,11 @@ def tabulate(
 
 @task(name="train-run", cache_policy=NO_CACHE)
 def train_run(config: RunConfig, run_dir: str) -> RunSummary:
-    """One run of the grid, on a Dask worker process (single-threaded torch)."""
-    import torch
-
+    """One run of the grid, on a Dask worker process (one core: `gc_lib.threads`)."""
     # Imported here: the flow object, pickled to a Dask worker with the module globals of its
     # caller, could not resolve its parameter types (pydantic "not fully defined").
     from flows.genetic_curriculum import genetic_curriculum
 
-    torch.set_num_threads(1)
     return genetic_curriculum(config, run_dir, False)
 
 

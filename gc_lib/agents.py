@@ -1,4 +1,4 @@
-"""The base RL agent (SB3 SAC or TD3) and its checkpoints.
+"""The base RL agent (SAC or TD3, on the run's backend: `gc_lib.backends`) and its checkpoints.
 
 A checkpoint is a directory holding ``policy.zip`` (networks AND optimiser states: SB3 saves
 both) and ``policy.buffer.pkl`` (SB3 leaves the buffer out of ``model.save``; off-policy
@@ -12,12 +12,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
-from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
+from gc_lib.backends import ALGORITHM_NAMES, BACKENDS, backend, zip_identity
 from gc_lib.durable import replacing
 from schemas.config import AgentConfig
 
@@ -27,7 +26,6 @@ ADVERSARY = "adversary"
 """Checkpoint name of the adversary of the adversarial methods."""
 POLICY_FILE = f"{POLICY}.zip"
 BUFFER_SUFFIX = ".buffer.pkl"
-ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"sac": SAC, "td3": TD3}
 
 
 def make_agent(
@@ -37,10 +35,12 @@ def make_agent(
     policy_kwargs: dict | None = None,
     cls: type[OffPolicyAlgorithm] | None = None,
 ) -> OffPolicyAlgorithm:
-    """A fresh agent with the configured hyper-parameters (Adam, ReLU MLPs, on CPU).
+    """A fresh agent with the configured hyper-parameters (Adam, ReLU MLPs, on CPU), on the
+    configured backend.
 
-    ``cls`` replaces SAC / TD3 by a subclass (RARARL's risk-sensitive agents).
+    ``cls`` replaces SAC / TD3 by a subclass (RARARL's risk-sensitive agents, SB3 only).
     """
+    chosen = backend(config.backend)
     common = {
         "learning_rate": config.learning_rate,
         "buffer_size": config.buffer_size,
@@ -52,18 +52,19 @@ def make_agent(
         "gradient_steps": config.gradient_steps,
         "policy_kwargs": {
             "net_arch": list(config.net_arch),
-            "activation_fn": torch.nn.ReLU,
+            "activation_fn": chosen.activation,
             **(policy_kwargs or {}),
         },
         "seed": seed,
         "device": "cpu",
         "verbose": 0,
     }
+    algorithm = cls or chosen.algorithm(config.algorithm)
     if config.algorithm == "sac":
-        return (cls or SAC)("MlpPolicy", env, ent_coef=config.ent_coef, **common)
+        return algorithm("MlpPolicy", env, ent_coef=config.ent_coef, **common)
     n_actions = int(np.prod(env.action_space.shape))
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    return (cls or TD3)("MlpPolicy", env, action_noise=noise, **common)
+    return algorithm("MlpPolicy", env, action_noise=noise, **common)
 
 
 def save_checkpoint(
@@ -78,7 +79,7 @@ def save_checkpoint(
 
 
 def load_agent(
-    algorithm: str,
+    config: AgentConfig,
     directory: Path,
     env: VecEnv | None = None,
     *,
@@ -86,21 +87,36 @@ def load_agent(
     name: str = POLICY,
     cls: type[OffPolicyAlgorithm] | None = None,
 ) -> OffPolicyAlgorithm:
-    """Load agent ``name`` of a checkpoint directory (with its replay buffer if asked)."""
-    loader = cls or ALGORITHMS[algorithm]
+    """Load agent ``name`` of a checkpoint directory (with its replay buffer if asked), on the
+    configured backend and algorithm (``cls``: a subclass of it)."""
+    loader = cls or backend(config.backend).algorithm(config.algorithm)
     model = loader.load(directory / f"{name}.zip", env=env, device="cpu")
     if with_buffer:
         model.load_replay_buffer(directory / f"{name}{BUFFER_SUFFIX}")
     return model
 
 
-def load_policy_file(path: Path, algorithm: str | None = None) -> OffPolicyAlgorithm:
-    """Load a policy zip written by SB3, trying SAC then TD3 when the algorithm is unknown."""
-    candidates = [algorithm] if algorithm else list(ALGORITHMS)
-    last_error: Exception | None = None
-    for name in candidates:
-        try:
-            return ALGORITHMS[name].load(path, device="cpu")
-        except (KeyError, ValueError, RuntimeError, AttributeError) as error:
-            last_error = error
-    raise ValueError(f"{path} is not a SAC or TD3 policy file: {last_error}")
+def load_policy_file(path: Path) -> OffPolicyAlgorithm:
+    """Load a policy zip of either backend; the zip says which backend and algorithm wrote it
+    (`gc_lib.backends.zip_identity`). ValueError (one line) if it is not a SAC or TD3 policy."""
+    backend_id, algorithm = zip_identity(path)
+    try:
+        return backend(backend_id).algorithm(algorithm).load(path, device="cpu")
+    except (KeyError, ValueError, RuntimeError, AttributeError) as error:
+        raise ValueError(
+            f"{path} is not a loadable {backend_id} {algorithm} policy: {error}"
+        ) from None
+
+
+__all__ = [
+    "ADVERSARY",
+    "ALGORITHM_NAMES",
+    "BACKENDS",
+    "BUFFER_SUFFIX",
+    "POLICY",
+    "POLICY_FILE",
+    "load_agent",
+    "load_policy_file",
+    "make_agent",
+    "save_checkpoint",
+]

@@ -142,7 +142,7 @@ class _Scorer:
         key = f"{pair.source_epoch}/{pair.source_agent}"
         if key not in self._policies:
             directory = self.directory.parent / f"{pair.source_epoch:04d}"
-            model = load_agent(self.config.agent.algorithm, directory, name=pair.source_agent)
+            model = load_agent(self.config.agent, directory, name=pair.source_agent)
             self._policies[key] = SB3Policy(model)
         return self._policies[key]
 
@@ -248,9 +248,7 @@ def train_pairs(
         env = scheduled_env(config, CurriculumSchedule(curriculum[lo:hi]))
         vec = DummyVecEnv([lambda env=env: env])
         source = previous.parent / f"{pair.source_epoch:04d}"
-        model = load_agent(
-            config.agent.algorithm, source, vec, with_buffer=True, name=pair.source_agent
-        )
+        model = load_agent(config.agent, source, vec, with_buffer=True, name=pair.source_agent)
         learn_steps(model, steps, agent_seed(config.seed, epoch) + pair.id, progress)
         save_checkpoint(model, output, with_buffer=True, name=pair.agent)
         timesteps[pair.agent] = int(model.num_timesteps)
@@ -262,7 +260,7 @@ def train_pairs(
     scores = {}
     with RolloutPool(config.benchmark, EVALUATION_EPISODES, **env_kwargs(config)) as pool:
         for pair in state.pairs:
-            model = load_agent(config.agent.algorithm, output, name=pair.agent)
+            model = load_agent(config.agent, output, name=pair.agent)
             rewards = [r.reward for r in pool.run(validation, SB3Policy(model))]
             scores[pair.agent] = np.mean(rewards)
     best = max(scores, key=lambda agent: scores[agent])

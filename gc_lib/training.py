@@ -36,6 +36,7 @@ from gc_lib.agents import (
     make_agent,
     save_checkpoint,
 )
+from gc_lib.backends import zip_identity
 from gc_lib.benchmarks import make_env
 from gc_lib.policies import SB3Policy
 from gc_lib.risk import RISK_ALGORITHMS
@@ -181,7 +182,14 @@ def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> b
     policy = source / POLICY_FILE
     if not policy.exists():
         raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
-    model = load_agent(config.agent.algorithm, source)
+    trained = zip_identity(policy)
+    wanted = (config.agent.backend, config.agent.algorithm)
+    if trained != wanted:
+        raise ValueError(
+            f"init_from: {policy} holds a {' '.join(trained)} policy; this run trains "
+            f"{' '.join(wanted)} (set agent.backend and agent.algorithm to match)"
+        )
+    model = load_agent(config.agent, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():
         model.load_replay_buffer(buffer)
@@ -214,16 +222,16 @@ def train_epoch(
     if not (previous / POLICY_FILE).exists():
         raise FileNotFoundError(f"no checkpoint in {previous}")
     start = time.perf_counter()
-    algorithm = config.agent.algorithm
+    agent = config.agent
     adversarial = config.method in ADVERSARIES
     env = scheduled_env(config, schedule)
     learner_env: gym.Env = env
     if adversarial:
-        frozen = SB3Policy(load_agent(algorithm, previous, name=ADVERSARY))
+        frozen = SB3Policy(load_agent(agent, previous, name=ADVERSARY))
         learner_env = AgainstAdversary(env, _game(config, env, epoch), frozen)
     vec = DummyVecEnv([lambda: learner_env])
     cls = _agent_class(config)
-    model = load_agent(algorithm, previous, vec, with_buffer=True, cls=cls)
+    model = load_agent(agent, previous, vec, with_buffer=True, cls=cls)
     learn_steps(model, config.steps_per_epoch, agent_seed(config.seed, epoch), progress)
     save_checkpoint(model, output, with_buffer=True)
     vec.close()
@@ -233,9 +241,7 @@ def train_epoch(
         adv_base = scheduled_env(config, _adversary_schedule(config, epoch))
         adv_env = AsAdversary(adv_base, _game(config, adv_base, epoch), SB3Policy(model))
         adv_vec = DummyVecEnv([lambda: adv_env])
-        adversary = load_agent(
-            algorithm, previous, adv_vec, with_buffer=True, name=ADVERSARY, cls=cls
-        )
+        adversary = load_agent(agent, previous, adv_vec, with_buffer=True, name=ADVERSARY, cls=cls)
         learn_steps(adversary, adversary_steps, agent_seed(config.seed, epoch) + 1, None)
         save_checkpoint(adversary, output, with_buffer=True, name=ADVERSARY)
         adv_vec.close()

@@ -39,6 +39,10 @@ BENCHMARK_METHODS: dict[str, str] = {
     **dict.fromkeys(("rarl", "rararl", "pr-mdp", "nr-mdp"), "an adversary game (forces, turns)"),
 }
 """Methods that need what only the built-in benchmarks provide."""
+SB3_ONLY_METHODS: dict[str, str] = {
+    "rararl": "risk-sensitive agents built on SB3's PyTorch critics (gc_lib.risk)",
+}
+"""Methods that run on the ``sb3`` backend only, and why."""
 
 ParentSelection = Literal["shorter", "literal", "uniform"]
 Consumption = Literal["generation", "shuffled", "sized"]
@@ -143,10 +147,21 @@ class EnvConfig(_Strict):
     )
 
 
+BackendId = Literal["sb3", "sbx"]
+"""Who computes the agent: ``sb3`` (Stable-Baselines3 on PyTorch) or ``sbx`` (SBX, the SB3
+team's JAX port with SB3's API; see `gc_lib.backends`)."""
+
+
 class AgentConfig(_Strict):
-    """Base RL algorithm (Stable-Baselines3) and its hyper-parameters."""
+    """Base RL algorithm (SAC or TD3, on Stable-Baselines3 or SBX) and its hyper-parameters."""
 
     algorithm: Literal["sac", "td3"] = Field(description="Base off-policy RL algorithm.")
+    backend: BackendId = Field(
+        "sb3",
+        description="Training backend: 'sbx' (JAX, jit-compiled updates; every preset's "
+        "choice) or 'sb3' (PyTorch; needed by rararl). Both save the same checkpoint files. "
+        "The default 'sb3' is what runs recorded before this field existed used.",
+    )
     net_arch: list[Annotated[int, Field(ge=1)]] = Field(
         min_length=1, description="Hidden layer sizes of actor and critics (ReLU)."
     )
@@ -420,6 +435,11 @@ class RunConfig(_Strict):
             raise ValueError(
                 f"method: {self.method} needs {BENCHMARK_METHODS[self.method]}, which "
                 f"{self.benchmark} does not have; use one of {', '.join(GENOME_METHODS)}"
+            )
+        if self.agent.backend != "sb3" and self.method in SB3_ONLY_METHODS:
+            raise ValueError(
+                f"agent.backend: {self.method} needs {SB3_ONLY_METHODS[self.method]}; "
+                "use agent.backend=sb3"
             )
         return self
 

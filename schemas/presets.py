@@ -20,13 +20,14 @@ from typing import Any
 from pydantic import ValidationError
 
 from schemas.benchmark import ENV_ID_PATTERN
-from schemas.config import RunConfig
+from schemas.config import SB3_ONLY_METHODS, RunConfig
 
 PresetName = str
 PRESET_NAMES: tuple[str, ...] = ("smoke", "demo", "paper")
 
 _SAC_PAPER: dict[str, Any] = {
     "algorithm": "sac",
+    "backend": "sbx",
     "net_arch": [400, 300],
     "learning_rate": 1e-4,
     "gamma": 0.99,
@@ -35,6 +36,7 @@ _SAC_PAPER: dict[str, Any] = {
 }
 _TD3_PAPER: dict[str, Any] = {
     "algorithm": "td3",
+    "backend": "sbx",
     "net_arch": [400, 300],
     "learning_rate": 3e-4,
     "gamma": 0.98,
@@ -43,6 +45,7 @@ _TD3_PAPER: dict[str, Any] = {
 }
 _SAC_DEMO: dict[str, Any] = {  # rl-zoo3's LunarLanderContinuous SAC, on [64, 64] nets
     "algorithm": "sac",
+    "backend": "sbx",
     "net_arch": [64, 64],
     "learning_rate": 7.3e-4,
     "gamma": 0.99,
@@ -57,6 +60,7 @@ _TD3_DEMO: dict[str, Any] = {**_TD3_PAPER, "net_arch": [64, 64], "learning_start
 def _smoke_agent(algorithm: str) -> dict[str, Any]:
     return {
         "algorithm": algorithm,
+        "backend": "sbx",
         "net_arch": [16, 16],
         "learning_rate": 1e-3,
         "gamma": 0.99,
@@ -173,6 +177,7 @@ COMMAND_LINE_FIELDS = frozenset({"benchmark", "method", "preset", "seed"})
 
 _SAC_GENERIC: dict[str, Any] = {  # SB3's SAC defaults, on [64, 64] nets
     "algorithm": "sac",
+    "backend": "sbx",
     "net_arch": [64, 64],
     "learning_rate": 3e-4,
     "gamma": 0.99,
@@ -244,6 +249,8 @@ def build_config(
         raise ConfigError(f"preset: unknown preset {preset!r} for {benchmark} (known: {known})")
     tree = copy.deepcopy(presets[preset])
     tree.update({"benchmark": benchmark, "method": method, "seed": seed, "preset": preset})
+    if method in SB3_ONLY_METHODS:  # the preset's backend, unless an override asks for another
+        tree["agent"]["backend"] = "sb3"
     for dotted, value in (overrides or {}).items():
         if dotted in COMMAND_LINE_FIELDS:
             raise ConfigError(f"{dotted}: set by its own option (--{dotted}), not by an override")

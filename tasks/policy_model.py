@@ -1,9 +1,11 @@
 """MLflow pyfunc model of a trained policy, logged as "models from code".
 
 ``mlflow.pyfunc.load_model(uri).predict(obs_batch)`` returns the deterministic actions of the
-SB3 policy for an ``(n, obs_dim)`` float32 batch. The SB3 zip travels as the ``policy``
-artifact; ``model_config["algorithm"]`` says which SB3 class reads it. This file imports only
-MLflow, NumPy and SB3 (not this project), so the logged model serves wherever they are installed.
+policy for an ``(n, obs_dim)`` float32 batch. The policy zip travels as the ``policy``
+artifact; ``model_config["backend"]`` (``sb3`` or ``sbx``; models logged before it existed:
+``sb3``) and ``model_config["algorithm"]`` say which class reads it. This file imports only
+MLflow, NumPy and SB3 or SBX (not this project), so the logged model serves wherever its
+pip requirements are installed.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ class PolicyModel(PythonModel):
     """Observations in, deterministic actions out."""
 
     def load_context(self, context: PythonModelContext) -> None:
-        from stable_baselines3 import SAC, TD3
-
-        algorithm = (context.model_config or {}).get("algorithm", "sac")
-        cls = {"sac": SAC, "td3": TD3}[algorithm]
+        config = context.model_config or {}
+        if config.get("backend", "sb3") == "sbx":
+            from sbx import SAC, TD3
+        else:
+            from stable_baselines3 import SAC, TD3
+        cls = {"sac": SAC, "td3": TD3}[config.get("algorithm", "sac")]
         self.model = cls.load(context.artifacts["policy"], device="cpu")
 
     # MLflow 3 would derive a schema from predict's type hints (accepting only list[...] inputs,

@@ -25,7 +25,7 @@ from mlflow.entities.model_registry import ModelVersion
 from mlflow.exceptions import MlflowException
 from mlflow.models import infer_signature
 
-from gc_lib.agents import ALGORITHMS, POLICY_FILE
+from gc_lib.agents import POLICY_FILE, load_policy_file
 from gc_lib.training import env_kwargs_of_record, env_record
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name
@@ -40,9 +40,15 @@ class RegistryError(ValueError):
     """An unknown model, version or alias (one-line message)."""
 
 
-def _requirements() -> list[str]:
-    names = ("stable-baselines3", "torch", "numpy", "gymnasium")
-    return [f"{name}=={importlib.metadata.version(name)}" for name in names]
+_REQUIREMENTS: dict[str, tuple[str, ...]] = {
+    "sb3": ("stable-baselines3", "torch", "numpy", "gymnasium"),
+    "sbx": ("sbx-rl", "jax", "jaxlib", "flax", "stable-baselines3", "torch", "numpy", "gymnasium"),
+}
+"""What the logged model needs to load, by backend (SBX builds on SB3, which needs torch)."""
+
+
+def _requirements(backend: str) -> list[str]:
+    return [f"{name}=={importlib.metadata.version(name)}" for name in _REQUIREMENTS[backend]]
 
 
 def _existing_version(name: str, run_id: str, epoch: int) -> ModelVersion | None:
@@ -63,7 +69,7 @@ def log_policy_model(
     existing = _existing_version(name, run_id, epoch)
     if existing is not None:
         return f"models:/{name}/{existing.version}"
-    model = ALGORITHMS[config.agent.algorithm].load(policy_zip, device="cpu")
+    model = load_policy_file(policy_zip)
     environment = env_record(config)
     actions, _ = model.predict(obs_example, deterministic=True)
     signature = infer_signature(obs_example, np.asarray(actions, dtype=np.float32))
@@ -80,12 +86,13 @@ def log_policy_model(
                 artifacts={"policy": str(policy_zip)},
                 model_config={
                     "algorithm": config.agent.algorithm,
+                    "backend": config.agent.backend,
                     "benchmark": config.benchmark,
                     "environment": environment,
                 },
                 signature=signature,
                 input_example=obs_example,
-                pip_requirements=_requirements(),
+                pip_requirements=_requirements(config.agent.backend),
             )
     finally:
         pyfunc_logger.setLevel(level)

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 from prefect import get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
@@ -27,6 +26,7 @@ from gc_lib.reporting import epochs_markdown
 from gc_lib.rollout import RolloutPool
 from gc_lib.run_store import RunStore
 from gc_lib.scenarios import held_out_scenarios
+from gc_lib.threads import single_core
 from gc_lib.training import (
     TrainingRequest,
     env_kwargs,
@@ -51,7 +51,7 @@ from tasks.renders import render_failures
 
 
 def _config(handle: RunHandle) -> tuple[RunStore, RunConfig]:
-    torch.set_num_threads(1)
+    single_core()
     store = RunStore(handle.run_dir)
     return store, store.read_manifest().config
 
@@ -87,7 +87,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             mlflow_run_id=manifest.mlflow_run_id,
             next_epoch=manifest.last_epoch + 1,
         )
-    torch.set_num_threads(1)
+    single_core()
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
     if config.validation_set_size:
@@ -121,7 +121,7 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
     """GA with the frozen policy of epoch - 1; writes epochs/<epoch>/curriculum.json."""
     logger = get_run_logger()
     store, config = _config(handle)
-    model = load_agent(config.agent.algorithm, store.epoch_dir(epoch - 1))
+    model = load_agent(config.agent, store.epoch_dir(epoch - 1))
     envs = min(config.rollout_envs, config.ga.population_size)
 
     def report(it: IterationReport) -> None:
@@ -206,7 +206,7 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     logger = get_run_logger()
     store, config = _config(handle)
     start = time.perf_counter()
-    model = load_agent(config.agent.algorithm, store.epoch_dir(epoch))
+    model = load_agent(config.agent, store.epoch_dir(epoch))
     policy = SB3Policy(model)
     scenarios = store.read_test_set()
     validation_scenarios = store.read_validation_set()
@@ -266,7 +266,7 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     evaluated: dict[int, EvaluationResult] = {}
     with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
         for epoch in dict.fromkeys((manifest.last_epoch, selected)):
-            model = load_agent(config.agent.algorithm, store.epoch_dir(epoch))
+            model = load_agent(config.agent, store.epoch_dir(epoch))
             evaluated[epoch] = summarize(pool.run(scenarios, SB3Policy(model)))
     final_test = FinalTest(
         scenarios=len(scenarios),

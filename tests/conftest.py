@@ -1,15 +1,15 @@
-"""Shared fixtures: single-threaded torch, a competent reference lander, quiet Prefect."""
+"""Shared fixtures: one core (`gc_lib.threads`), a competent reference lander, quiet Prefect."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-import torch
 from gymnasium.envs.box2d.lunar_lander import heuristic
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
+from gc_lib.threads import single_core
 
-torch.set_num_threads(1)
+single_core()
 
 
 class _ContinuousFlag:

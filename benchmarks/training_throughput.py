@@ -1,0 +1,167 @@
+"""Training throughput of the backends, side by side in one run, and where the time goes.
+
+Each case trains the project's agent (`gc_lib.agents.make_agent`) on the benchmark's training
+environment (random scenarios through `gc_lib.schedules.ScheduledScenarios`, as ``base`` trains)
+with `gc_lib.training.learn_steps`, in a fresh process that claims one core
+(`gc_lib.threads.single_core`). After ``learning_starts`` plus a warm-up (JIT compilation
+included) it times ``--steps`` training steps. Every case runs ``--repeats`` times, the cases
+interleaved, so machine drift hits all of them alike; the table shows the median and the range.
+
+Cases: LunarLander SAC at [64, 64] (the demo's hyper-parameters) and [400, 300] (the paper's),
+Hopper TD3 at [400, 300] (the paper's); each on SB3, on SBX with one update per step, and on
+SBX with ``--fused`` updates fused every ``--fused`` steps (the same update-to-data ratio).
+
+Where the time goes: during the timed steps the agent's ``train`` (gradient updates), its
+``predict`` (the exploration action) and the environment's ``step`` are timed; "other" is the
+rest of SB3's loop (replay buffer, callbacks, bookkeeping).
+
+    python benchmarks/training_throughput.py                 # every case, 2 repeats
+    python benchmarks/training_throughput.py --cases lunar-64 --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+CASES: dict[str, dict[str, Any]] = {
+    "lunar-64": {"benchmark": "lunar-lander", "preset": "demo"},
+    "lunar-400": {"benchmark": "lunar-lander", "preset": "paper"},
+    "hopper-400": {"benchmark": "hopper", "preset": "paper"},
+}
+
+
+@dataclass(frozen=True)
+class Variant:
+    label: str
+    backend: str
+    fused: int  # train_freq = gradient_steps
+
+
+def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
+    original = getattr(obj, name)
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            totals[name] += time.perf_counter() - start
+
+    setattr(obj, name, wrapper)
+
+
+def measure(case: str, backend: str, fused: int, steps: int) -> dict[str, float]:
+    """One case in this process: steps/s and seconds per step by part."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from gc_lib.agents import make_agent
+    from gc_lib.scenarios import ScenarioSampler
+    from gc_lib.schedules import RandomSchedule
+    from gc_lib.threads import single_core
+    from gc_lib.training import learn_steps, scheduled_env
+    from schemas.presets import build_config
+
+    single_core()
+    spec = CASES[case]
+    config = build_config(
+        spec["benchmark"],
+        spec["preset"],
+        method="base",
+        overrides={
+            "agent.backend": backend,
+            "agent.train_freq": fused,
+            "agent.gradient_steps": fused,
+            "agent.learning_starts": 1000,
+            "agent.buffer_size": 100_000,
+        },
+    )
+    schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(0))
+    env = scheduled_env(config, schedule)
+    model = make_agent(config.agent, DummyVecEnv([lambda: env]), seed=0)
+    learn_steps(model, 1000 + 4 * fused, seed=0, progress=None)  # warm-up, JIT compiled
+    totals = {"train": 0.0, "predict": 0.0, "step": 0.0}
+    _timed(model, "train", totals)
+    _timed(model, "predict", totals)
+    _timed(env, "step", totals)
+    start = time.perf_counter()
+    learn_steps(model, steps, seed=1, progress=None)
+    seconds = time.perf_counter() - start
+    return {
+        "steps_per_second": steps / seconds,
+        "update_ms": 1000 * totals["train"] / steps,
+        "action_ms": 1000 * totals["predict"] / steps,
+        "env_ms": 1000 * totals["step"] / steps,
+        "other_ms": 1000 * (seconds - sum(totals.values())) / steps,
+    }
+
+
+def _child(case: str, variant: Variant, steps: int) -> dict[str, float]:
+    command = [sys.executable, __file__, "--child", case, variant.backend, str(variant.fused)]
+    out = subprocess.run([*command, str(steps)], capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise RuntimeError(f"{case} {variant.label} failed:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--fused", type=int, default=8, help="fused updates every N steps")
+    parser.add_argument("--steps", type=int, default=0, help="timed steps (0: per case)")
+    parser.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        case, backend, fused, steps = args.child
+        print(json.dumps(measure(case, backend, int(fused), int(steps))))
+        return
+    variants = [
+        Variant("SB3", "sb3", 1),
+        Variant("SBX", "sbx", 1),
+        Variant(f"SBX, {args.fused} fused", "sbx", args.fused),
+    ]
+    cases = args.cases.split(",")
+    results: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for repeat in range(args.repeats):
+        for case in cases:
+            for variant in variants:
+                steps = args.steps or (2000 if case == "lunar-64" else 800)
+                if variant.backend == "sbx":
+                    steps *= 2
+                row = _child(case, variant, steps)
+                results.setdefault((case, variant.label), []).append(row)
+                print(
+                    f"[{repeat + 1}/{args.repeats}] {case:<10} {variant.label:<14} "
+                    f"{row['steps_per_second']:7.1f} steps/s",
+                    file=sys.stderr,
+                )
+    print(
+        "\n| case | backend | training steps/s (median, range) | × SB3 | update | action | env "
+        "| other |  (ms per step)\n|---|---|---:|---:|---:|---:|---:|---:|"
+    )
+    for case in cases:
+        sb3 = statistics.median(r["steps_per_second"] for r in results[(case, "SB3")])
+        for variant in variants:
+            rows = results[(case, variant.label)]
+            rates = [r["steps_per_second"] for r in rows]
+            median = statistics.median(rates)
+            parts = [
+                statistics.median(r[k] for r in rows)
+                for k in ("update_ms", "action_ms", "env_ms", "other_ms")
+            ]
+            print(
+                f"| {case} | {variant.label} | {median:.0f} ({min(rates):.0f}–{max(rates):.0f}) "
+                f"| {median / sb3:.2f} | " + " | ".join(f"{p:.2f}" for p in parts) + " |"
+            )
+
+
+if __name__ == "__main__":
+    main()
