@@ -40,6 +40,18 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
         raise UsageError(f"{name}: unknown {name} {value!r} (known: {', '.join(choices)})")
 
 
+def _check_warm_start(config: RunConfig) -> None:
+    """A bad ``init_from`` in one line, before Prefect starts or anything is written."""
+    if config.init_from is None:
+        return
+    from gc_lib.training import warm_start_source
+
+    try:
+        warm_start_source(config)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+
+
 def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
     """Run the training flow; on Ctrl-C say how to continue (committed epochs are kept)."""
     from flows.genetic_curriculum import genetic_curriculum
@@ -103,6 +115,7 @@ def train(
                 f"run_dir: {run_dir} already holds a run; use `gcurriculum resume {run_dir}`"
             )
         _check_environment(config)
+        _check_warm_start(config)
     except (ConfigError, UsageError) as error:
         raise fail(str(error)) from None
     from flows.genetic_curriculum import default_run_dir

@@ -21,9 +21,10 @@ def _pct(p: float, se: float) -> str:
 
 
 def summary_table(summary: RunSummary) -> Table:
-    """One row per epoch: test (and validation) failures, reward, curriculum, GA, steps."""
+    """One row per epoch: test (and validation) failures, reward, curriculum (its coverage in
+    training and the share the GA bred), GA, steps."""
     table = Table(title=f"{summary.experiment_name} · run {summary.mlflow_run_id}", box=SIMPLE)
-    columns = ("epoch", "fail %", "valid %", "reward", "curric", "cover", "GA it", "dist")
+    columns = ("epoch", "fail %", "valid %", "reward", "curric", "cover", "bred", "GA it", "dist")
     for column in (*columns, "steps", "sec"):
         table.add_column(column, justify="right", no_wrap=True)
     selected = summary.selected_epoch if summary.epochs else None
@@ -38,6 +39,7 @@ def summary_table(summary: RunSummary) -> Table:
             f"{m['mean_reward']:.1f}±{m['reward_stderr']:.1f}",
             f"{m['curriculum_size']:.0f}",
             "—" if coverage is None else f"{coverage:.2f}",
+            f"{m['curriculum_bred_share']:.2f}",
             f"{m['ga_iterations']:.0f}",
             f"{m['mean_genetic_distance']:.2f}",
             f"{m['env_steps_total']:.0f}",

@@ -28,6 +28,8 @@ from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
 
 from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.agents import POLICY_FILE
+from gc_lib.backends import zip_identity
 from gc_lib.training import env_kwargs
 from schemas.archive import FailureArchive
 from schemas.benchmark import slug
@@ -98,6 +100,9 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
     )
     champion_version, checkpoint = champion_checkpoint(name, str(Path(run_dir) / "champion"))
     overrides = {**request.overrides, "epochs": request.epochs, "init_from": checkpoint}
+    if checkpoint is not None and "agent.backend" not in request.overrides:
+        # the challenger continues the champion's networks, so it trains on their backend
+        overrides["agent.backend"] = zip_identity(Path(checkpoint) / POLICY_FILE)[0]
     config = build_config(
         request.benchmark,
         request.preset,

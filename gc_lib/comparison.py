@@ -91,6 +91,7 @@ def method_results(runs: Sequence[RunSummary], labels: Sequence[str]) -> list[Me
                 or 0.0,
                 curriculum_coverage=_mean([c for c in coverage if c is not None]),
                 fallback_share=_mean([e.ga.fallback_share for e in searched]) or 0.0,
+                bred_share=_mean([e.ga.bred_share for e in searched]) or 0.0,
                 env_steps=float(np.mean([r.epochs[-1].env_steps_total for r in group])),
                 stderr_over="seeds" if len(group) > 1 else "test set",
             )
@@ -136,19 +137,20 @@ def results_markdown(rows: Sequence[MethodResult], benchmark: str) -> str:
 
 def ablation_markdown(rows: Sequence[MethodResult]) -> str:
     """The paper's ablation table (reward, failure rate, mean genetic distance) with what the
-    curriculum looked like: coverage in training, fallback share, env steps."""
+    curriculum looked like: coverage in training, the share the GA bred (not from a random
+    population), fallback share, env steps."""
     lines = [
         "| method | reward | failure rate (%) | genetic distance (training) "
-        "| genetic distance (curriculum) | curriculum coverage | fallback share "
+        "| genetic distance (curriculum) | curriculum coverage | bred share | fallback share "
         "| env steps (training + search) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         coverage = "—" if r.curriculum_coverage is None else f"{r.curriculum_coverage:.2f}"
         lines.append(
             f"| {r.label} | {r.reward.mean:.2f} | {100 * r.failure_rate.mean:.2f} | "
             f"{r.mean_genetic_distance:.2f} | {r.curriculum_genetic_distance:.2f} | {coverage} "
-            f"| {r.fallback_share:.2f} | {r.env_steps / 1e6:.2f} M |"
+            f"| {r.bred_share:.2f} | {r.fallback_share:.2f} | {r.env_steps / 1e6:.2f} M |"
         )
     return "\n".join(lines) + "\n"
 

@@ -103,6 +103,7 @@ def search_stats(
     population_failure_rates: Sequence[float] = (),
     seconds: float = 0.0,
     extra: dict[str, float] | None = None,
+    bred_share: float = 0.0,
 ) -> SearchStats:
     """The one way every method builds its `SearchStats`; no argument: an epoch without a
     search (``base``, the adversarial methods). The curriculum figures are computed on the
@@ -123,6 +124,7 @@ def search_stats(
         population_failure_rates=list(population_failure_rates),
         seconds=seconds,
         extra=extra or {},
+        bred_share=bred_share,
         **figures,
     )
 
@@ -230,6 +232,8 @@ def generate_curriculum(
     population += [random_genome() for _ in range(config.population_size - len(population))]
     found: list[EpisodeResult] = []
     batches: list[list[EpisodeResult]] = []
+    bred: set[int] = set()  # ids of failures found in a population made by breeding
+    population_bred = False
     rates: list[float] = []
     episodes = 0
     iteration = 0
@@ -240,6 +244,8 @@ def generate_curriculum(
         rates.append(len(failures) / len(results))
         found.extend(failures)
         batches.append(failures)
+        if population_bred:
+            bred.update(id(r) for r in failures)
         target, search = wanted(found)
         if on_iteration is not None:
             on_iteration(
@@ -267,6 +273,7 @@ def generate_curriculum(
                 use_mutation=use_mutation,
                 rule=config.parent_selection,
             )
+            population_bred = bool(parents)  # no failures: next_population draws at random
         else:
             population = [random_genome() for _ in range(config.population_size)]
     target, search = wanted(found)
@@ -299,5 +306,6 @@ def generate_curriculum(
         population_failure_rates=rates,
         seconds=time.perf_counter() - start,
         extra=extra,
+        bred_share=sum(id(r) in bred for r in kept) / len(kept) if kept else 0.0,
     )
     return CurriculumResult(genomes=genomes, stats=stats, realised=realised)

@@ -25,6 +25,7 @@ COLUMNS = (
     "ga_iterations",
     "mean_genome_length",
     "mean_genetic_distance",
+    "curriculum_bred_share",
     "env_steps_total",
     "epoch_seconds",
 )
@@ -50,17 +51,17 @@ def epochs_csv(records: Sequence[EpochRecord]) -> str:
 def epochs_markdown(records: Sequence[EpochRecord]) -> str:
     """Per-epoch table: failure rate and reward with standard errors, GA and curriculum stats."""
     lines = [
-        "| epoch | failure rate (%) | reward | curriculum | GA iters | genome len "
+        "| epoch | failure rate (%) | reward | curriculum | GA iters | bred | genome len "
         "| genetic dist | env steps |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in epoch_rows(records):
         lines.append(
             f"| {r['epoch']:.0f} | {100 * r['failure_rate']:.1f} ± "
             f"{100 * r['failure_rate_stderr']:.1f} | {r['mean_reward']:.1f} ± "
             f"{r['reward_stderr']:.1f} | {r['curriculum_size']:.0f} | {r['ga_iterations']:.0f} "
-            f"| {r['mean_genome_length']:.1f} | {r['mean_genetic_distance']:.2f} "
-            f"| {r['env_steps_total']:.0f} |"
+            f"| {r['curriculum_bred_share']:.2f} | {r['mean_genome_length']:.1f} "
+            f"| {r['mean_genetic_distance']:.2f} | {r['env_steps_total']:.0f} |"
         )
     return "\n".join(lines) + "\n"
 

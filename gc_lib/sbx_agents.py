@@ -12,15 +12,27 @@ Two changes to SBX's classes, neither to what they learn:
 Only the algorithm classes are subclassed. A checkpoint records the policy's class, which stays
 SBX's, so a checkpoint written here loads with plain ``sbx.SAC.load`` (the registered MLflow
 model does exactly that).
+
+Compiled functions are kept in JAX's persistent compilation cache (``~/.cache/gcurriculum/jax``
+unless ``JAX_COMPILATION_CACHE_DIR`` names another), so every process after the first skips
+the seconds of compiling the same update and policy functions.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
 import jax
 import numpy as np
 import sbx
+
+if not os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+    jax.config.update(
+        "jax_compilation_cache_dir", str(Path.home() / ".cache" / "gcurriculum" / "jax")
+    )
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
 
 
 @jax.jit

@@ -170,25 +170,40 @@ def initial_checkpoint(config: RunConfig, directory: Path) -> None:
     env.close()
 
 
-def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> bool:
-    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of
-    ``source``, and its replay buffer when ``source`` kept one. Returns whether it did.
+def warm_start_source(config: RunConfig) -> Path:
+    """The checkpoint directory ``config.init_from`` names, checked before anything is written:
+    ValueError (one line, naming ``init_from``) if the method cannot warm-start, the directory
+    holds no policy, or its policy was trained with another backend or algorithm.
 
     Only methods with one agent can warm-start (an adversary or POET's pairs have no
     counterpart in a single policy).
     """
+    if config.init_from is None:
+        raise ValueError("init_from: not set")
     if config.method in ADVERSARIES or config.method == "poet":
         raise ValueError(f"init_from: {config.method} cannot start from a single policy")
+    source = Path(config.init_from)
     policy = source / POLICY_FILE
     if not policy.exists():
         raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
-    trained = zip_identity(policy)
+    try:
+        trained = zip_identity(policy)
+    except ValueError as error:
+        raise ValueError(f"init_from: {error}") from None
     wanted = (config.agent.backend, config.agent.algorithm)
     if trained != wanted:
         raise ValueError(
             f"init_from: {policy} holds a {' '.join(trained)} policy; this run trains "
             f"{' '.join(wanted)} (set agent.backend and agent.algorithm to match)"
         )
+    return source
+
+
+def warm_start_checkpoint(config: RunConfig, directory: Path) -> bool:
+    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of
+    `warm_start_source`, and its replay buffer when the source kept one. Returns whether it
+    did."""
+    source = warm_start_source(config)
     model = load_agent(config.agent, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():

@@ -53,6 +53,8 @@ _SAC_DEMO: dict[str, Any] = {  # rl-zoo3's LunarLanderContinuous SAC, on [64, 64
     "buffer_size": 1_000_000,
     "tau": 0.01,
     "learning_starts": 5_000,
+    "train_freq": 8,  # 8 updates fused every 8 steps: one update per step, as rl-zoo3's
+    "gradient_steps": 8,
 }
 _TD3_DEMO: dict[str, Any] = {**_TD3_PAPER, "net_arch": [64, 64], "learning_starts": 2_000}
 

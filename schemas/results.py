@@ -58,6 +58,14 @@ class SearchStats(_Record):
         description="Mean Levenshtein distance between consecutive realised curriculum "
         "scenarios, in generation order.",
     )
+    bred_share: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="Share of the curriculum found in populations the GA bred (crossover or "
+        "mutation of earlier failures), not in the first, random population or a fresh random "
+        "one: the number that says whether breeding shaped the curriculum. 0 without a GA.",
+    )
     seconds: float = Field(ge=0)
     extra: dict[str, float] = Field(
         default_factory=dict,
@@ -126,6 +134,7 @@ class EpochRecord(_Record):
             "mean_fallback_draws": self.ga.mean_fallback_draws,
             "mean_genetic_distance": self.train.mean_genetic_distance,
             "curriculum_genetic_distance": self.ga.curriculum_genetic_distance,
+            "curriculum_bred_share": self.ga.bred_share,
             "train_episodes": float(self.train.episodes),
             "train_failure_rate": (
                 self.train.failures / self.train.episodes if self.train.episodes else 0.0
@@ -274,6 +283,9 @@ class MethodResult(_Record):
         None, ge=0, le=1, description="Mean over epochs with a curriculum and seeds."
     )
     fallback_share: float = Field(0.0, ge=0, le=1, description="Mean over epochs and seeds.")
+    bred_share: float = Field(
+        0.0, ge=0, le=1, description="Curriculum share bred by the GA, mean over epochs, seeds."
+    )
     env_steps: float = Field(ge=0, description="Mean env_steps_total at the last epoch.")
     stderr_over: str = Field(description="'seeds' or 'test set'.")
 

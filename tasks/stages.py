@@ -32,6 +32,7 @@ from gc_lib.training import (
     env_kwargs,
     initial_checkpoint,
     warm_start_checkpoint,
+    warm_start_source,
 )
 from schemas import Curriculum
 from schemas.config import RunConfig
@@ -88,6 +89,8 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             next_epoch=manifest.last_epoch + 1,
         )
     single_core()
+    if config.init_from is not None:
+        warm_start_source(config)  # a bad init_from is refused before anything is written
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
     if config.validation_set_size:
@@ -95,7 +98,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
         )
     if config.init_from is not None:
-        with_buffer = warm_start_checkpoint(config, Path(config.init_from), store.epoch_dir(0))
+        with_buffer = warm_start_checkpoint(config, store.epoch_dir(0))
         logger.info(
             "warm start from %s (%s)",
             config.init_from,

@@ -18,11 +18,12 @@ import sys
 import threading
 from pathlib import Path
 
-import numpy as np
+import pytest
 from mlflow import MlflowClient
 
 from gc_lib.agents import load_agent
 from gc_lib.run_store import RunStore
+from tests.agent_state import BACKENDS, same_weights
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
@@ -76,8 +77,12 @@ def _without_timing(value: object) -> object:
     return value
 
 
-def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
-    reference = _start(["train", *ARGS, "--run-dir", "reference"], tmp_path)
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
+    tmp_path: Path, backend: str
+) -> None:
+    args = [*ARGS, "--set", f"agent.backend={backend}"]
+    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path)
     assert reference.wait(timeout=600) == 0
     rng = random.Random(0)
     # a random moment of epoch 2's evaluation, as long as it took in the reference run
@@ -89,7 +94,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path
         ("epoch 2/3 · training 300/300", rng.uniform(0.1, 0.9) * evaluation),  # in evaluation
         ("epoch 3/3 · test failure rate", 0.0),  # just after the commit and its logging
     ]
-    command = ["train", *ARGS, "--run-dir", "run"]
+    command = ["train", *args, "--run-dir", "run"]
     killed = 0
     for pattern, delay in kills:
         stretch_end = "epoch 2/3 · test failure rate" if delay else ""
@@ -104,9 +109,9 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(tmp_path: Path
     ref_epochs = [_without_timing(r.model_dump()) for r in ref_manifest.epochs]
     assert [_without_timing(r.model_dump()) for r in run_manifest.epochs] == ref_epochs
     assert run_manifest.final_test == ref_manifest.final_test
-    a = load_agent("sac", ref.epoch_dir(3)).policy.state_dict()
-    b = load_agent("sac", run.epoch_dir(3)).policy.state_dict()
-    assert all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+    agent = run_manifest.config.agent
+    assert agent.backend == backend
+    assert same_weights(load_agent(agent, ref.epoch_dir(3)), load_agent(agent, run.epoch_dir(3)))
 
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow_run = client.get_run(run_manifest.mlflow_run_id)

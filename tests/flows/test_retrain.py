@@ -26,24 +26,31 @@ from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig
 from tasks import archive_store, registry, tracking
 from tasks.promotion import evaluate_pair, record_decision
+from tests.agent_state import BACKENDS, optimiser_steps, same_weights
 
 
-def test_warm_start_continues_steps_optimiser_and_buffer(mlflow_store: Path) -> None:
-    one = build_config("lunar-lander", "smoke", method="base", overrides={"epochs": 1})
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_warm_start_continues_steps_optimiser_and_buffer(mlflow_store: Path, backend: str) -> None:
+    overrides = {"epochs": 1, "agent.backend": backend}
+    one = build_config("lunar-lander", "smoke", method="base", overrides=overrides)
     genetic_curriculum(one, str(mlflow_store / "a"), register_model=False)
     source = RunStore(mlflow_store / "a").epoch_dir(1)
     warm = one.model_copy(update={"init_from": str(source), "seed": 1})
     genetic_curriculum(warm, str(mlflow_store / "b"), register_model=False)
     store = RunStore(mlflow_store / "b")
-    before = load_agent("sac", source, with_buffer=True)
-    start = load_agent("sac", store.epoch_dir(0), with_buffer=True)
+    before = load_agent(one.agent, source, with_buffer=True)
+    start = load_agent(one.agent, store.epoch_dir(0), with_buffer=True)
     assert start.num_timesteps == before.num_timesteps == 300
     assert start.replay_buffer.size() == before.replay_buffer.size() == 300
-    steps = lambda m: int(next(iter(m.actor.optimizer.state_dict()["state"].values()))["step"])  # noqa: E731
-    assert steps(start) == steps(before) == 200  # 300 steps, learning from step 100
-    after = load_agent("sac", store.epoch_dir(1), with_buffer=True)
+    assert same_weights(start, before)
+    assert optimiser_steps(start) == optimiser_steps(before) == 200  # learning from step 100
+    after = load_agent(one.agent, store.epoch_dir(1), with_buffer=True)
     assert store.read_manifest().epochs[0].train.total_steps == after.num_timesteps == 600
-    assert after.replay_buffer.size() == 600 and steps(after) == 500
+    assert after.replay_buffer.size() == 600 and optimiser_steps(after) == 500
+    other = "sb3" if backend == "sbx" else "sbx"
+    mismatched = warm.model_copy(update={"agent": one.agent.model_copy(update={"backend": other})})
+    with pytest.raises(ValueError, match=f"holds a {backend} sac policy; this run trains {other}"):
+        genetic_curriculum(mismatched, str(mlflow_store / "c"), register_model=False)
 
 
 def test_retrain_makes_a_champion_then_gates_and_grows_the_archive(mlflow_store: Path) -> None:
@@ -93,7 +100,7 @@ def test_archive_dedupes_and_caps_newest_first() -> None:
 
 
 def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
-    """A registered Hopper policy that always applies ``action`` to every joint."""
+    """A registered Hopper policy (SB3) that always applies ``action`` to every joint."""
     model = make_agent(config.agent, DummyVecEnv([lambda: make_env("hopper")]), seed=0)
     last = [m for m in model.actor.mu if isinstance(m, torch.nn.Linear)][-1]
     with torch.no_grad():
@@ -109,7 +116,7 @@ def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
 
 def test_the_gate_on_registered_policies_moves_the_aliases(mlflow_store: Path) -> None:
     """Standing still keeps the payload up for 150 steps; full reverse torque drops it."""
-    config = build_config("hopper", "smoke", method="gc")
+    config = build_config("hopper", "smoke", method="gc", overrides={"agent.backend": "sb3"})
     _, falls = _constant_td3(-1.0, mlflow_store / "falls", config)
     _, stands = _constant_td3(0.0, mlflow_store / "stands", config)
     name = "gcurriculum-hopper-gc"

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import mlflow
@@ -117,11 +120,50 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     actions = model.predict(obs)
     assert actions.shape == (5, 2) and np.all(np.abs(actions) <= 1)
     # the registered policy is the validation-selected epoch's
-    sb3 = load_agent("sac", store.epoch_dir(final_test.selected_epoch))
-    assert np.allclose(actions, sb3.predict(obs, deterministic=True)[0], atol=1e-6)
+    agent = load_agent(config.agent, store.epoch_dir(final_test.selected_epoch))
+    assert np.allclose(actions, agent.predict(obs, deterministic=True)[0], atol=1e-6)
     version = client.get_model_version("gcurriculum-lunar-lander-gc", "1")
     assert version.run_id == run.info.run_id
     assert version.tags["epoch"] == str(final_test.selected_epoch)
+
+
+OUTSIDE_CLIENT = """
+import sys, gymnasium as gym, mlflow, numpy as np
+model = mlflow.pyfunc.load_model(sys.argv[1])
+env = gym.make("LunarLanderContinuous-v3", max_episode_steps=50)
+obs, _ = env.reset(seed=0)
+for _ in range(50):
+    obs, reward, terminated, truncated, _ = env.step(model.predict(obs[None].astype(np.float32))[0])
+    if terminated or truncated:
+        break
+ours = sorted({m.split(".")[0] for m in sys.modules} & {"gc_lib", "schemas", "tasks", "flows"})
+print(model.metadata.flavors["python_function"]["config"]["backend"], ours)
+"""
+
+
+@pytest.mark.parametrize("backend", ["sb3", "sbx"])
+def test_an_outside_client_plays_the_registered_model(mlflow_store: Path, backend: str) -> None:
+    """The registered pyfunc model loads and plays an episode with MLflow, gymnasium and the
+    backend only: none of this project's packages is imported."""
+    overrides = {"epochs": 1, "agent.backend": backend}
+    config = build_config("lunar-lander", "smoke", method="base", overrides=overrides)
+    summary = genetic_curriculum(config, str(mlflow_store / "run"))
+    mlflow.set_tracking_uri(tracking_uri())
+    played = subprocess.run(
+        [sys.executable, "-I", "-c", OUTSIDE_CLIENT, summary.model_uri],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=mlflow_store,
+        env={**os.environ, "MLFLOW_TRACKING_URI": tracking_uri()},
+    )
+    assert played.returncode == 0, played.stderr[-2000:]
+    assert played.stdout.split() == [backend, "[]"]
+    version = MlflowClient(tracking_uri()).get_model_version(
+        "gcurriculum-lunar-lander-base", summary.model_uri.rsplit("/", 1)[1]
+    )
+    run = MlflowClient(tracking_uri()).get_run(version.run_id)
+    assert run.data.params["agent.backend"] == backend
 
 
 def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_store: Path) -> None:

@@ -20,6 +20,7 @@ from gc_lib.training import initial_checkpoint, train_epoch
 from schemas import Genome
 from schemas.config import RunConfig
 from schemas.presets import build_config
+from tests.agent_state import BACKENDS, optimiser_steps, same_weights
 
 
 def test_scheduled_env_serves_curriculum_in_order_and_cycles() -> None:
@@ -167,31 +168,36 @@ def test_random_schedule_draws_fresh_scenarios() -> None:
         CurriculumSchedule([])
 
 
-def test_two_epochs_continue_agent_buffer_and_optimiser(tmp_path) -> None:
-    config = build_config("lunar-lander", "smoke", overrides={"steps_per_epoch": 250})
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_two_epochs_continue_agent_buffer_and_optimiser(tmp_path, backend: str) -> None:
+    config = build_config(
+        "lunar-lander", "smoke", overrides={"steps_per_epoch": 250, "agent.backend": backend}
+    )
     sampler = ScenarioSampler("lunar-lander")
     curriculum = [sampler.random(np.random.default_rng(1)) for _ in range(4)]
     initial_checkpoint(config, tmp_path / "0")
     first = train_epoch(config, 1, CurriculumSchedule(curriculum), tmp_path / "0", tmp_path / "1")
     second = train_epoch(config, 2, CurriculumSchedule(curriculum), tmp_path / "1", tmp_path / "2")
     assert (first.total_steps, second.total_steps) == (250, 500)
-    model = load_agent("sac", tmp_path / "2", with_buffer=True)
+    model = load_agent(config.agent, tmp_path / "2", with_buffer=True)
     assert model.num_timesteps == 500
     assert model.replay_buffer.size() == 500  # epoch 1's transitions are still there
     # Adam's step counter proves the optimiser state carried over: one gradient step per env
     # step after learning_starts (100), i.e. 150 + 250.
-    state = model.actor.optimizer.state_dict()["state"]
-    assert int(next(iter(state.values()))["step"]) == 400
+    assert optimiser_steps(model) == 400
     assert second.episodes >= 1 and second.failures <= second.episodes
 
 
-def test_epoch_is_reproducible_from_its_checkpoint(tmp_path) -> None:
+@pytest.mark.parametrize(("backend", "fused"), [("sb3", 1), ("sbx", 1), ("sbx", 8)])
+def test_epoch_is_reproducible_from_its_checkpoint(tmp_path, backend: str, fused: int) -> None:
     """Training an epoch twice from the same checkpoint gives the same weights (resume-safe)."""
-    config = build_config("lunar-lander", "smoke", overrides={"steps_per_epoch": 200})
+    overrides = {"steps_per_epoch": 200, "agent.backend": backend}
+    overrides |= {"agent.train_freq": fused, "agent.gradient_steps": fused}
+    config = build_config("lunar-lander", "smoke", overrides=overrides)
     curriculum = [ScenarioSampler("lunar-lander").random(np.random.default_rng(2))]
     initial_checkpoint(config, tmp_path / "0")
     for out in ("a", "b"):
         train_epoch(config, 1, CurriculumSchedule(curriculum), tmp_path / "0", tmp_path / out)
-    a = load_agent("sac", tmp_path / "a").policy.state_dict()
-    b = load_agent("sac", tmp_path / "b").policy.state_dict()
-    assert all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+    a, b = (load_agent(config.agent, tmp_path / out) for out in ("a", "b"))
+    assert same_weights(a, b)
+    assert not same_weights(a, load_agent(config.agent, tmp_path / "0"))  # it did train
