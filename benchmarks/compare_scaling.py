@@ -21,7 +21,8 @@ from pathlib import Path
 
 import flows  # noqa: F401  (quiet Prefect defaults)
 from flows.compare import compare_methods
-from gc_lib.run_store import RunStore
+from gc_lib.results.run_store import RunStore
+from schemas import metrics as M
 from schemas.config import CompareConfig, Variant
 
 SPEC = CompareConfig(
@@ -55,7 +56,7 @@ def timed(workers: int, root: Path, tracking_uri: str | None) -> tuple[float, fl
     summary = compare_methods(SPEC, str(root / "cmp"), workers=workers)
     seconds = time.perf_counter() - start
     epochs = sum(
-        e.metrics()["epoch_seconds"]
+        e.metrics()[M.EPOCH_SECONDS]
         for run_dir in sorted((root / "cmp").glob("*-seed*"))
         for e in RunStore(run_dir).read_manifest().epochs
     )

@@ -21,10 +21,10 @@ import numpy as np
 import torch
 from gymnasium.envs.box2d.lunar_lander import heuristic
 
-from gc_lib.agents import load_policy_file
-from gc_lib.curriculum_generation import generate_curriculum
-from gc_lib.policies import Policy, SB3Policy
-from gc_lib.rollout import RolloutPool
+from gc_lib.ga.curriculum import generate_curriculum
+from gc_lib.rl.agents import load_policy_file
+from gc_lib.rl.policies import Policy, SB3Policy
+from gc_lib.rl.rollout import RolloutPool
 from schemas.config import GAConfig
 
 

@@ -1,7 +1,7 @@
 """Population-rollout throughput as a ratio to raw single-environment stepping.
 
 Raw: one environment stepped with ``action_space.sample()`` in a plain loop (reset on episode
-end). Population: `gc_lib.rollout.RolloutPool` playing random genomes with an SB3 policy, one
+end). Population: `gc_lib.rl.rollout.RolloutPool` playing random genomes with an SB3 policy, one
 batched policy forward per step. Both on one core (``torch.set_num_threads(1)``).
 
     python benchmarks/rollout_throughput.py --benchmark lunar-lander --envs 100 --net 400 300
@@ -18,11 +18,11 @@ import numpy as np
 import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from gc_lib.agents import make_agent
 from gc_lib.benchmarks import make_env
-from gc_lib.policies import SB3Policy
-from gc_lib.rollout import RolloutPool
-from gc_lib.scenarios import ScenarioSampler
+from gc_lib.rl.agents import make_agent
+from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.rollout import RolloutPool
+from gc_lib.rl.scenarios import ScenarioSampler
 from schemas.config import AgentConfig
 
 

@@ -1,9 +1,9 @@
 """Training throughput of the backends, side by side in one run, and where the time goes.
 
-Each case trains the project's agent (`gc_lib.agents.make_agent`) on the benchmark's training
-environment (random scenarios through `gc_lib.schedules.ScheduledScenarios`, as ``base`` trains)
-with `gc_lib.training.learn_steps`, in a fresh process that claims one core
-(`gc_lib.threads.single_core`). After ``learning_starts`` plus a warm-up (JIT compilation
+Each case trains the project's agent (`gc_lib.rl.agents.make_agent`) on the benchmark's training
+environment (random scenarios through `gc_lib.rl.schedules.ScheduledScenarios`, as ``base`` trains)
+with `gc_lib.rl.training.learn_steps`, in a fresh process that claims one core
+(`gc_lib.system.threads.single_core`). After ``learning_starts`` plus a warm-up (JIT compilation
 included) it times ``--steps`` training steps. Every case runs ``--repeats`` times, the cases
 interleaved, so machine drift hits all of them alike; the table shows the median and the range.
 
@@ -62,11 +62,11 @@ def measure(case: str, backend: str, fused: int, steps: int) -> dict[str, float]
     import numpy as np
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from gc_lib.agents import make_agent
-    from gc_lib.scenarios import ScenarioSampler
-    from gc_lib.schedules import RandomSchedule
-    from gc_lib.threads import single_core
-    from gc_lib.training import learn_steps, scheduled_env
+    from gc_lib.rl.agents import make_agent
+    from gc_lib.rl.scenarios import ScenarioSampler
+    from gc_lib.rl.schedules import RandomSchedule
+    from gc_lib.rl.training import learn_steps, scheduled_env
+    from gc_lib.system.threads import single_core
     from schemas.presets import build_config
 
     single_core()

@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from prefect import flow, get_client, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
@@ -24,15 +25,48 @@ from prefect.cache_policies import NO_CACHE
 from prefect_dask import DaskTaskRunner
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.comparison_report import write_comparison
-from gc_lib.run_store import RunDirBusy, RunStore
+from gc_lib.methods.registry import configure
+from gc_lib.results.comparison_report import write_comparison
+from gc_lib.results.run_store import RunDirBusy, RunStore
 from schemas.benchmark import slug
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import artifact_key
-from schemas.presets import ConfigError, build_config
+from schemas.presets import ConfigError
 from schemas.results import ComparisonSummary, FailedRun, RunSummary
 from tasks import tracking
 from tasks.tracking_server import is_sqlite, serving
+
+
+def comparison_spec(
+    spec: dict[str, Any] | None,
+    *,
+    benchmark: str | None = None,
+    methods: list[str] | None = None,
+    seeds: int | None = None,
+    preset: str | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> CompareConfig:
+    """A comparison from a spec file's fields (None: no file) and the command line's options,
+    which override the file. Without a file the rows are ``gc`` and ``base``; the benchmark
+    defaults to lunar-lander. Pydantic's ValidationError for a bad field."""
+    fields: dict[str, Any] = dict(spec or {})
+    fields.setdefault("benchmark", "lunar-lander")
+    if spec is None:
+        fields["methods"] = ["gc", "base"]
+    given = {"benchmark": benchmark, "seeds": seeds, "preset": preset, "methods": methods}
+    fields.update({k: v for k, v in given.items() if v is not None})
+    fields["overrides"] = {**fields.get("overrides", {}), **(overrides or {})}
+    return CompareConfig.model_validate(fields)
+
+
+def check_cluster(address: str | None) -> None:
+    """A Dask cluster given by address writes to MLflow from other processes: `ConfigError`
+    unless the tracking URI is a server."""
+    if address is not None and is_sqlite(tracking.tracking_uri()):
+        raise ConfigError(
+            "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
+            "server, not a SQLite file"
+        )
 
 
 def run_configs(compare: CompareConfig) -> list[RunConfig]:
@@ -47,7 +81,7 @@ def run_configs(compare: CompareConfig) -> list[RunConfig]:
             if row.label != row.method:
                 overrides["label"] = row.label
             try:
-                config = build_config(
+                config = configure(
                     compare.benchmark,
                     compare.preset,
                     method=row.method,
@@ -98,7 +132,7 @@ def tabulate(
 
 @task(name="train-run", cache_policy=NO_CACHE)
 def train_run(config: RunConfig, run_dir: str) -> RunSummary:
-    """One run of the grid, on a Dask worker process (one core: `gc_lib.threads`)."""
+    """One run of the grid, on a Dask worker process (one core: `gc_lib.system.threads`)."""
     # Imported here: the flow object, pickled to a Dask worker with the module globals of its
     # caller, could not resolve its parameter types (pydantic "not fully defined").
     from flows.genetic_curriculum import genetic_curriculum
@@ -207,11 +241,7 @@ def compare_methods(
     configs = run_configs(compare)
     run_dirs = [str(run_dir_of(directory, c)) for c in configs]
     parallel = workers > 1 or address is not None
-    if address is not None and is_sqlite(tracking.tracking_uri()):
-        raise ValueError(
-            "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
-            "server, not a SQLite file"
-        )
+    check_cluster(address)
     shared_api = _workers_share_this_api() if parallel and address is None else nullcontext()
     with serving(Path(directory)) if parallel else nullcontext(), shared_api:
         if parallel:

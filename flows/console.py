@@ -9,6 +9,7 @@ from rich.console import Console
 from rich.table import Table
 
 from schemas import Genome
+from schemas import metrics as M
 from schemas.results import EvaluationResult, RunSummary
 
 # Piped or logged output is not wrapped at 80 columns: the result table stays one line a row.
@@ -34,16 +35,16 @@ def summary_table(summary: RunSummary) -> Table:
         coverage = record.train.curriculum_coverage
         table.add_row(
             f"{record.epoch}{'*' if record.epoch == selected else ''}",
-            _pct(m["failure_rate"], m["failure_rate_stderr"]),
+            _pct(m[M.FAILURE_RATE], m[M.FAILURE_RATE_STDERR]),
             "—" if validation is None else f"{100 * validation.failure_rate:.1f}",
-            f"{m['mean_reward']:.1f}±{m['reward_stderr']:.1f}",
-            f"{m['curriculum_size']:.0f}",
+            f"{m[M.REWARD]:.1f}±{m[M.REWARD_STDERR]:.1f}",
+            f"{m[M.CURRICULUM_SIZE]:.0f}",
             "—" if coverage is None else f"{coverage:.2f}",
-            f"{m['curriculum_bred_share']:.2f}",
-            f"{m['ga_iterations']:.0f}",
-            f"{m['mean_genetic_distance']:.2f}",
-            f"{m['env_steps_total']:.0f}",
-            f"{m['epoch_seconds']:.0f}",
+            f"{m[M.BRED_SHARE]:.2f}",
+            f"{m[M.ITERATIONS]:.0f}",
+            f"{m[M.TRAIN_DISTANCE]:.2f}",
+            f"{m[M.ENV_STEPS_TOTAL]:.0f}",
+            f"{m[M.EPOCH_SECONDS]:.0f}",
         )
     return table
 

@@ -15,10 +15,10 @@ from typing import Any
 from prefect import flow
 from prefect.exceptions import TerminationSignal
 
-from gc_lib.run_store import RunStore
+from gc_lib.methods.registry import configure
+from gc_lib.results.run_store import RunStore
 from schemas.benchmark import slug
 from schemas.config import RunConfig
-from schemas.presets import build_config
 from schemas.results import RunSummary
 from tasks.stages import (
     evaluate_task,
@@ -76,5 +76,5 @@ def train_preset(
 ) -> RunSummary:
     """`genetic_curriculum` from a preset and overrides (the deployment's form: every
     parameter is a plain value, as in ``prefect.yaml``). A new run directory each time."""
-    config = build_config(benchmark, preset, method=method, seed=seed, overrides=overrides or {})
+    config = configure(benchmark, preset, method=method, seed=seed, overrides=overrides or {})
     return genetic_curriculum(config, default_run_dir(config, runs_root))

@@ -5,7 +5,7 @@
    where its run still keeps one) and trains ``epochs`` more epochs of the method, in a run of
    its own (seed: the number of versions registered so far, so every re-training differs).
 2. Champion and challenger play the same scenarios: the held-out test set and the failure
-   archive as it was before this run. The gate (`gc_lib.promotion`) promotes the challenger
+   archive as it was before this run. The gate (`gc_lib.results.promotion`) promotes the challenger
    only when it fails significantly less (exact McNemar) without losing reward; then
    ``champion`` moves to it and the former champion becomes ``previous-champion``.
    Otherwise the challenger is tagged ``gate=rejected``. With no champion yet, the new
@@ -21,68 +21,19 @@ from __future__ import annotations
 
 from datetime import datetime
 from pathlib import Path
-from typing import Any
 
-from prefect import flow, get_run_logger, task
-from prefect.artifacts import create_markdown_artifact
-from prefect.cache_policies import NO_CACHE
+from prefect import flow, get_run_logger
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.agents import POLICY_FILE
-from gc_lib.backends import zip_identity
-from gc_lib.training import env_kwargs
-from schemas.archive import FailureArchive
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.methods.registry import configure
+from gc_lib.rl.agents import POLICY_FILE
+from gc_lib.rl.backends import zip_identity
 from schemas.benchmark import slug
-from schemas.naming import artifact_key, registered_model_name
-from schemas.presets import build_config
-from schemas.promotion import GateDecision, RetrainConfig, RetrainResult
+from schemas.naming import registered_model_name
+from schemas.promotion import RetrainConfig, RetrainResult
 from tasks import archive_store, registry
-from tasks.promotion import evaluate_pair, paired_scenarios, record_decision
-
-
-@task(name="champion-checkpoint", cache_policy=NO_CACHE)
-def champion_checkpoint(name: str, scratch: str) -> tuple[str | None, str | None]:
-    """(champion version, its checkpoint directory), or (None, None)."""
-    champion = registry.alias_version(name, registry.CHAMPION)
-    if champion is None:
-        return None, None
-    return champion.version, str(registry.policy_checkpoint(champion, Path(scratch)))
-
-
-@task(name="gate", cache_policy=NO_CACHE)
-def gate_task(
-    request: RetrainConfig,
-    champion_version: str,
-    challenger_uri: str,
-    archive: FailureArchive,
-    test_size: int,
-    env_options: dict[str, Any],
-) -> GateDecision:
-    name = registered_model_name(request.benchmark, request.method)
-    champion = registry.version_info(name, champion_version)
-    challenger = registry.version_info(name, challenger_uri.rsplit("/", 1)[1])
-    scenarios = paired_scenarios(request.benchmark, test_size, archive)
-    decision = evaluate_pair(champion, challenger, scenarios, request.gate, env_options)
-    if decision.promote:
-        registry.set_champion(name, challenger.version)
-    record_decision(decision, champion, challenger)
-    create_markdown_artifact(
-        key=artifact_key(f"retrain-{request.benchmark}-{request.method}"),
-        markdown=decision.markdown(champion.uri, challenger.uri),
-        description="Promotion gate: champion vs challenger",
-    )
-    get_run_logger().info(
-        "challenger %s %s: %s",
-        challenger.uri,
-        "promoted" if decision.promote else "rejected",
-        decision.reason,
-    )
-    return decision
-
-
-@task(name="update-archive", cache_policy=NO_CACHE)
-def update_archive(request: RetrainConfig, run_dir: str) -> int:
-    return archive_store.add_runs(request.benchmark, [run_dir], request.archive_cap).version
+from tasks.retrain import champion_checkpoint, gate_task, update_archive
 
 
 @flow(name="retrain", log_prints=False)
@@ -103,7 +54,7 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
     if checkpoint is not None and "agent.backend" not in request.overrides:
         # the challenger continues the champion's networks, so it trains on their backend
         overrides["agent.backend"] = zip_identity(Path(checkpoint) / POLICY_FILE)[0]
-    config = build_config(
+    config = configure(
         request.benchmark,
         request.preset,
         method=request.method,

@@ -12,37 +12,10 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_valida
 
 from schemas.benchmark import EPISODE_BUDGETS, BenchmarkId, is_builtin
 
-MethodId = Literal[
-    "gc",
-    "base",
-    "gc-no-mutation",
-    "gc-no-crossover",
-    "random-failure",
-    "single-run",
-    "rarl",
-    "rararl",
-    "pr-mdp",
-    "nr-mdp",
-    "spdl",
-    "fpo",
-    "poet",
-]
-"""Training method (see `gc_lib.methods` and docs/methods.md)."""
-
-GENOME_METHODS: tuple[str, ...] = (
-    "gc", "base", "gc-no-mutation", "gc-no-crossover", "random-failure", "single-run",
-)  # fmt: skip
-"""Methods that need nothing of an environment but its scenario draws: they run on any
-gymnasium environment."""
-BENCHMARK_METHODS: dict[str, str] = {
-    **dict.fromkeys(("spdl", "fpo", "poet"), "a fixed-length scenario encoder"),
-    **dict.fromkeys(("rarl", "rararl", "pr-mdp", "nr-mdp"), "an adversary game (forces, turns)"),
-}
-"""Methods that need what only the built-in benchmarks provide."""
-SB3_ONLY_METHODS: dict[str, str] = {
-    "rararl": "risk-sensitive agents built on SB3's PyTorch critics (gc_lib.risk)",
-}
-"""Methods that run on the ``sb3`` backend only, and why."""
+MethodId = Annotated[str, Field(pattern=r"^[a-z][a-z0-9-]*$")]
+"""A training method's id: one of `gc_lib.methods.registry.METHODS` (``gcurriculum methods``
+lists them; docs/methods.md describes them). Which methods exist, and which configs each can
+run, is checked there (`gc_lib.methods.registry.check`), not in these schemas."""
 
 ParentSelection = Literal["shorter", "literal", "uniform"]
 Consumption = Literal["generation", "shuffled", "sized"]
@@ -149,7 +122,7 @@ class EnvConfig(_Strict):
 
 BackendId = Literal["sb3", "sbx"]
 """Who computes the agent: ``sb3`` (Stable-Baselines3 on PyTorch) or ``sbx`` (SBX, the SB3
-team's JAX port with SB3's API; see `gc_lib.backends`)."""
+team's JAX port with SB3's API; see `gc_lib.rl.backends`)."""
 
 
 class AgentConfig(_Strict):
@@ -431,16 +404,6 @@ class RunConfig(_Strict):
                 )
             if self.env.max_episode_steps is None:
                 self.env = EnvConfig(max_episode_steps=EPISODE_BUDGETS[self.benchmark])
-        elif self.method in BENCHMARK_METHODS:
-            raise ValueError(
-                f"method: {self.method} needs {BENCHMARK_METHODS[self.method]}, which "
-                f"{self.benchmark} does not have; use one of {', '.join(GENOME_METHODS)}"
-            )
-        if self.agent.backend != "sb3" and self.method in SB3_ONLY_METHODS:
-            raise ValueError(
-                f"agent.backend: {self.method} needs {SB3_ONLY_METHODS[self.method]}; "
-                "use agent.backend=sb3"
-            )
         return self
 
     @property

@@ -20,7 +20,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from schemas.benchmark import ENV_ID_PATTERN
-from schemas.config import SB3_ONLY_METHODS, RunConfig
+from schemas.config import RunConfig
 
 PresetName = str
 PRESET_NAMES: tuple[str, ...] = ("smoke", "demo", "paper")
@@ -251,8 +251,6 @@ def build_config(
         raise ConfigError(f"preset: unknown preset {preset!r} for {benchmark} (known: {known})")
     tree = copy.deepcopy(presets[preset])
     tree.update({"benchmark": benchmark, "method": method, "seed": seed, "preset": preset})
-    if method in SB3_ONLY_METHODS:  # the preset's backend, unless an override asks for another
-        tree["agent"]["backend"] = "sb3"
     for dotted, value in (overrides or {}).items():
         if dotted in COMMAND_LINE_FIELDS:
             raise ConfigError(f"{dotted}: set by its own option (--{dotted}), not by an override")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from schemas import metrics as M
 from schemas.config import RunConfig
 
 
@@ -116,46 +117,41 @@ class EpochRecord(_Record):
     env_steps_total: int = Field(ge=0, description="Training + GA env steps since the start.")
 
     def metrics(self) -> dict[str, float]:
-        """The per-epoch MLflow metrics (logged with ``step=epoch``)."""
-        ev = self.evaluation
-        return {
-            "failure_rate": ev.failure_rate,
-            "failure_rate_stderr": ev.failure_rate_stderr,
-            "mean_reward": ev.mean_reward,
-            "reward_stderr": ev.reward_stderr,
-            "mean_episode_length": ev.mean_episode_length,
-            "curriculum_size": float(self.ga.curriculum_size),
-            "ga_iterations": float(self.ga.iterations),
-            "ga_episodes": float(self.ga.episodes),
-            "ga_env_steps": float(self.ga.env_steps),
-            "mean_genome_length": self.ga.mean_genome_length,
-            "mean_realised_length": self.ga.mean_realised_length,
-            "fallback_share": self.ga.fallback_share,
-            "mean_fallback_draws": self.ga.mean_fallback_draws,
-            "mean_genetic_distance": self.train.mean_genetic_distance,
-            "curriculum_genetic_distance": self.ga.curriculum_genetic_distance,
-            "curriculum_bred_share": self.ga.bred_share,
-            "train_episodes": float(self.train.episodes),
-            "train_failure_rate": (
-                self.train.failures / self.train.episodes if self.train.episodes else 0.0
-            ),
-            "train_steps_total": float(self.train.total_steps),
-            "env_steps_total": float(self.env_steps_total),
-            "ga_seconds": self.ga.seconds,
-            "train_seconds": self.train.seconds,
-            "eval_seconds": self.eval_seconds,
-            "epoch_seconds": self.ga.seconds + self.train.seconds + self.eval_seconds,
-            **{f"search_{key}": value for key, value in self.ga.extra.items()},
-            **self._optional_metrics(),
+        """The per-epoch MLflow metrics (logged with ``step=epoch``), named as
+        `schemas.metrics` says."""
+        ev, ga, train = self.evaluation, self.ga, self.train
+        out = {
+            M.FAILURE_RATE: ev.failure_rate,
+            M.REWARD: ev.mean_reward,
+            M.FAILURE_RATE_STDERR: ev.failure_rate_stderr,
+            M.REWARD_STDERR: ev.reward_stderr,
+            M.EPISODE_LENGTH: ev.mean_episode_length,
+            M.CURRICULUM_SIZE: float(ga.curriculum_size),
+            M.BRED_SHARE: ga.bred_share,
+            M.CURRICULUM_DISTANCE: ga.curriculum_genetic_distance,
+            M.ITERATIONS: float(ga.iterations),
+            M.SEARCH_EPISODES: float(ga.episodes),
+            M.SEARCH_ENV_STEPS: float(ga.env_steps),
+            M.GENOME_LENGTH: ga.mean_genome_length,
+            M.REALISED_LENGTH: ga.mean_realised_length,
+            M.FALLBACK_SHARE: ga.fallback_share,
+            M.FALLBACK_DRAWS: ga.mean_fallback_draws,
+            **{f"{M.SEARCH_PREFIX}{key}": value for key, value in ga.extra.items()},
+            M.SEARCH_SECONDS: ga.seconds,
+            M.TRAIN_SECONDS: train.seconds,
+            M.EVAL_SECONDS: self.eval_seconds,
+            M.EPOCH_SECONDS: ga.seconds + train.seconds + self.eval_seconds,
+            M.TRAIN_EPISODES: float(train.episodes),
+            M.TRAIN_FAILURE_RATE: train.failures / train.episodes if train.episodes else 0.0,
+            M.TRAIN_DISTANCE: train.mean_genetic_distance,
+            M.TRAIN_STEPS_TOTAL: float(train.total_steps),
+            M.ENV_STEPS_TOTAL: float(self.env_steps_total),
         }
-
-    def _optional_metrics(self) -> dict[str, float]:
-        out: dict[str, float] = {}
-        if self.train.curriculum_coverage is not None:
-            out["curriculum_coverage"] = self.train.curriculum_coverage
+        if train.curriculum_coverage is not None:
+            out[M.COVERAGE] = train.curriculum_coverage
         if self.validation is not None:
-            out["validation_failure_rate"] = self.validation.failure_rate
-            out["validation_mean_reward"] = self.validation.mean_reward
+            out[M.VALIDATION_FAILURE_RATE] = self.validation.failure_rate
+            out[M.VALIDATION_REWARD] = self.validation.mean_reward
         return out
 
 

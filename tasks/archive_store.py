@@ -7,8 +7,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from gc_lib.failure_archive import run_failures
-from gc_lib.run_store import RunStore
+from gc_lib.results.failure_archive import run_failures
+from gc_lib.results.run_store import RunStore
 from schemas.archive import DEFAULT_ARCHIVE_CAP, FailureArchive
 from schemas.naming import archive_experiment_name
 from tasks.tracking import client, experiment_id

@@ -13,11 +13,11 @@ from typing import Any
 
 from mlflow.entities import Metric
 
-from gc_lib.agents import load_policy_file
-from gc_lib.policies import SB3Policy
-from gc_lib.promotion import decide, paired_evaluation
-from gc_lib.rollout import RolloutPool
-from gc_lib.scenarios import held_out_scenarios
+from gc_lib.results.promotion import decide, paired_evaluation
+from gc_lib.rl.agents import load_policy_file
+from gc_lib.rl.evaluation import play
+from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.scenarios import held_out_scenarios
 from schemas import Genome
 from schemas.archive import FailureArchive
 from schemas.promotion import GateConfig, GateDecision
@@ -55,9 +55,9 @@ def evaluate_pair(
             SB3Policy(load_policy_file(registry.policy_checkpoint(v, Path(tmp)) / "policy.zip"))
             for v in (champion, challenger)
         ]
-    with RolloutPool(benchmark, min(100, len(scenarios)), **options) as pool:
-        champion_results = pool.run(scenarios, policies[0])
-        challenger_results = pool.run(scenarios, policies[1])
+    champion_results, challenger_results = play(
+        benchmark, [(policy, scenarios) for policy in policies], options
+    )
     return decide(paired_evaluation(champion_results, challenger_results), gate)
 
 

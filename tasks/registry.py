@@ -25,8 +25,9 @@ from mlflow.entities.model_registry import ModelVersion
 from mlflow.exceptions import MlflowException
 from mlflow.models import infer_signature
 
-from gc_lib.agents import POLICY_FILE, load_policy_file
-from gc_lib.training import env_kwargs_of_record, env_record
+from gc_lib.benchmarks.options import env_kwargs_of_record, env_record
+from gc_lib.results.run_store import RunStore
+from gc_lib.rl.agents import POLICY_FILE, load_policy_file
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name
 from tasks.tracking import client, tracking_uri
@@ -127,7 +128,7 @@ class VersionInfo:
     epoch: int
     run_dir: str | None
     env_options: dict[str, Any] = field(default_factory=dict)
-    """What the run's environments were made with (`gc_lib.training.env_kwargs`)."""
+    """What the run's environments were made with (`gc_lib.rl.training.env_kwargs`)."""
 
     @property
     def uri(self) -> str:
@@ -191,7 +192,7 @@ def policy_checkpoint(info: VersionInfo, scratch: Path) -> Path:
     still on this machine (optimisers, and the replay buffer if kept), else the registered
     policy file downloaded into ``scratch``."""
     if info.run_dir is not None:
-        local = Path(info.run_dir) / "epochs" / f"{info.epoch:04d}"
+        local = RunStore(info.run_dir).epoch_dir(info.epoch)
         if (local / POLICY_FILE).exists():
             return local
     mlflow.set_tracking_uri(tracking_uri())

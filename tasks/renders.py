@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from gc_lib.policies import Policy
-from gc_lib.replay import RenderError, replay_genome
-from gc_lib.rollout import EpisodeResult
+from gc_lib.rl.policies import Policy
+from gc_lib.rl.replay import RenderError, replay_genome
+from gc_lib.rl.rollout import EpisodeResult
 from tasks import tracking
 
 

@@ -16,30 +16,24 @@ from prefect import get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
 
-from gc_lib.agents import load_agent
 from gc_lib.benchmarks import make_env
-from gc_lib.curriculum_generation import CurriculumRequest, IterationReport
-from gc_lib.evaluation import summarize
-from gc_lib.methods import make_curriculum, train_for_method
-from gc_lib.policies import SB3Policy
-from gc_lib.reporting import epochs_markdown
-from gc_lib.rollout import RolloutPool
-from gc_lib.run_store import RunStore
-from gc_lib.scenarios import held_out_scenarios
-from gc_lib.threads import single_core
-from gc_lib.training import (
-    TrainingRequest,
-    env_kwargs,
-    initial_checkpoint,
-    warm_start_checkpoint,
-    warm_start_source,
-)
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.methods.registry import check, get_method
+from gc_lib.results.reporting import epochs_markdown
+from gc_lib.results.run_store import RunStore
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.evaluation import play, summarize
+from gc_lib.rl.interface import CurriculumRequest, IterationReport, TrainingRequest
+from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.rollout import RolloutPool
+from gc_lib.rl.scenarios import held_out_scenarios
+from gc_lib.rl.training import warm_start_checkpoint, warm_start_source
+from gc_lib.system.threads import single_core
 from schemas import Curriculum
 from schemas.config import RunConfig
 from schemas.naming import artifact_key, experiment_name
 from schemas.results import (
     EpochRecord,
-    EvaluationResult,
     FinalTest,
     RunHandle,
     RunManifest,
@@ -52,9 +46,15 @@ from tasks.renders import render_failures
 
 
 def _config(handle: RunHandle) -> tuple[RunStore, RunConfig]:
+    """The run's store and config, on one core (`gc_lib.system.threads.single_core`)."""
     single_core()
     store = RunStore(handle.run_dir)
     return store, store.read_manifest().config
+
+
+def _policy(config: RunConfig, store: RunStore, epoch: int) -> SB3Policy:
+    """The deterministic policy of a committed epoch."""
+    return SB3Policy(load_agent(config.agent, store.epoch_dir(epoch)))
 
 
 class ResumeMismatch(ValueError):
@@ -64,33 +64,45 @@ class ResumeMismatch(ValueError):
 @task(name="prepare-run", cache_policy=NO_CACHE)
 def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
     """Create the run directory, test set, untrained agent and MLflow run, or resume them."""
-    logger = get_run_logger()
     store = RunStore(run_dir)
     if store.exists():
-        manifest = store.read_manifest()
-        if manifest.config.model_copy(update={"epochs": config.epochs}) != config:
-            raise ResumeMismatch(f"{run_dir} holds a run with a different configuration")
-        if manifest.config.epochs != config.epochs:
-            manifest.config = config
-            store.write_manifest(manifest)
-        store.verify_checkpoint(manifest.last_epoch)
-        tracking.reopen_run(manifest.mlflow_run_id)
-        tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
-        logger.info(
-            "resuming %s after epoch %d/%d (MLflow run %s)",
-            run_dir,
-            manifest.last_epoch,
-            config.epochs,
-            manifest.mlflow_run_id,
-        )
-        return RunHandle(
-            run_dir=run_dir,
-            mlflow_run_id=manifest.mlflow_run_id,
-            next_epoch=manifest.last_epoch + 1,
-        )
+        return _resume(config, store)
+    return _create(config, store)
+
+
+def _resume(config: RunConfig, store: RunStore) -> RunHandle:
+    """Reopen a run directory (its config may differ in ``epochs`` only)."""
+    manifest = store.read_manifest()
+    if manifest.config.model_copy(update={"epochs": config.epochs}) != config:
+        raise ResumeMismatch(f"{store.root} holds a run with a different configuration")
+    if manifest.config.epochs != config.epochs:
+        manifest.config = config
+        store.write_manifest(manifest)
+    store.verify_checkpoint(manifest.last_epoch)
+    tracking.reopen_run(manifest.mlflow_run_id)
+    tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
+    get_run_logger().info(
+        "resuming %s after epoch %d/%d (MLflow run %s)",
+        store.root,
+        manifest.last_epoch,
+        config.epochs,
+        manifest.mlflow_run_id,
+    )
+    return RunHandle(
+        run_dir=str(store.root),
+        mlflow_run_id=manifest.mlflow_run_id,
+        next_epoch=manifest.last_epoch + 1,
+    )
+
+
+def _create(config: RunConfig, store: RunStore) -> RunHandle:
+    """A new run: checked first (nothing is written for a config the method cannot run),
+    then its held-out sets, its epoch-0 agent(s) and its MLflow run."""
+    logger = get_run_logger()
     single_core()
+    method = check(config)
     if config.init_from is not None:
-        warm_start_source(config)  # a bad init_from is refused before anything is written
+        warm_start_source(config)
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
     if config.validation_set_size:
@@ -105,7 +117,7 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             "policy, optimisers and replay buffer" if with_buffer else "policy and optimisers",
         )
     else:
-        initial_checkpoint(config, store.epoch_dir(0))
+        method.initial_checkpoint(config, store.epoch_dir(0))
     run_id = tracking.start_run(config, store.root)
     store.write_manifest(
         RunManifest(
@@ -115,8 +127,8 @@ def prepare_run(config: RunConfig, run_dir: str) -> RunHandle:
             tracking_uri=tracking.tracking_uri(),
         )
     )
-    logger.info("run directory %s, MLflow run %s", run_dir, run_id)
-    return RunHandle(run_dir=run_dir, mlflow_run_id=run_id, next_epoch=1)
+    logger.info("run directory %s, MLflow run %s", store.root, run_id)
+    return RunHandle(run_dir=str(store.root), mlflow_run_id=run_id, next_epoch=1)
 
 
 @task(name="generate-curriculum", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
@@ -124,7 +136,7 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
     """GA with the frozen policy of epoch - 1; writes epochs/<epoch>/curriculum.json."""
     logger = get_run_logger()
     store, config = _config(handle)
-    model = load_agent(config.agent, store.epoch_dir(epoch - 1))
+    policy = _policy(config, store, epoch - 1)
     envs = min(config.rollout_envs, config.ga.population_size)
 
     def report(it: IterationReport) -> None:
@@ -150,15 +162,15 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
         request = CurriculumRequest(
             config,
             epoch,
-            SB3Policy(model),
+            policy,
             pool,
             previous_state,
             report,
-            previous=store.epoch_dir(epoch - 1),
+            checkpoint=store.epoch_dir,
             previous_curriculum=previous_curriculum,
-            stochastic_policy=SB3Policy(model, deterministic=False),
+            stochastic_policy=SB3Policy(policy.model, deterministic=False),
         )
-        result = make_curriculum(request)
+        result = get_method(config.method).curriculum(request)
     if result.state is not None:
         store.write_search_state(epoch, result.state)
     curriculum = Curriculum(
@@ -193,11 +205,11 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
         epoch,
         curriculum.scenarios,
         store.read_search_state(epoch),
-        store.epoch_dir(epoch - 1),
+        store.epoch_dir,
         store.epoch_dir(epoch),
         report,
     )
-    stats = train_for_method(request)
+    stats = get_method(config.method).train(request)
     store.write_train_stats(epoch, stats)
     return stats
 
@@ -209,16 +221,12 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     logger = get_run_logger()
     store, config = _config(handle)
     start = time.perf_counter()
-    model = load_agent(config.agent, store.epoch_dir(epoch))
-    policy = SB3Policy(model)
-    scenarios = store.read_test_set()
-    validation_scenarios = store.read_validation_set()
-    envs = min(config.rollout_envs, max(len(scenarios), len(validation_scenarios)))
-    with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
-        results = pool.run(scenarios, policy)
-        validation = (
-            summarize(pool.run(validation_scenarios, policy)) if validation_scenarios else None
-        )
+    policy = _policy(config, store, epoch)
+    jobs = [(policy, store.read_test_set()), (policy, store.read_validation_set())]
+    results, validation_results = play(
+        config.benchmark, jobs, env_kwargs(config), config.rollout_envs
+    )
+    validation = summarize(validation_results) if validation_results else None
     evaluation = summarize(results)
     store.write_test_failures(epoch, [i for i, r in enumerate(results) if r.failed])
     record = store.commit_evaluation(
@@ -265,12 +273,10 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     ):
         return manifest.final_test
     scenarios = held_out_scenarios(config.benchmark, config.final_test_set_size)
-    envs = min(config.rollout_envs, len(scenarios))
-    evaluated: dict[int, EvaluationResult] = {}
-    with RolloutPool(config.benchmark, envs, **env_kwargs(config)) as pool:
-        for epoch in dict.fromkeys((manifest.last_epoch, selected)):
-            model = load_agent(config.agent, store.epoch_dir(epoch))
-            evaluated[epoch] = summarize(pool.run(scenarios, SB3Policy(model)))
+    epochs = list(dict.fromkeys((manifest.last_epoch, selected)))
+    jobs = [(_policy(config, store, epoch), scenarios) for epoch in epochs]
+    played = play(config.benchmark, jobs, env_kwargs(config), config.rollout_envs)
+    evaluated = {epoch: summarize(results) for epoch, results in zip(epochs, played, strict=True)}
     final_test = FinalTest(
         scenarios=len(scenarios),
         selected_epoch=selected,

@@ -23,9 +23,10 @@ import numpy as np
 from mlflow import MlflowClient
 from mlflow.entities import Metric, Param
 
-from gc_lib.comparison_report import ComparisonFiles
-from gc_lib.reporting import epochs_csv, epochs_markdown, training_curve
-from gc_lib.run_store import RunStore
+from gc_lib.results.comparison_report import ComparisonFiles
+from gc_lib.results.reporting import epochs_csv, epochs_markdown, training_curve
+from gc_lib.results.run_store import RunStore
+from schemas import metrics as M
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
 from schemas.results import EpochRecord, FinalTest, RunManifest
@@ -49,11 +50,12 @@ not on the GenAI tracing page."""
 NOTE = "mlflow.note.content"
 """The description MLflow's UI shows first on an experiment or run page."""
 EXPERIMENT_NOTE = """Genetic Curriculum training runs, one per method x seed (run name
-`<method or variant>-seed<k>`). Per-epoch metrics have step = epoch: **failure_rate** (held-out
-test set) and **mean_reward** first; validation_failure_rate picks the registered epoch;
-final_test_failure_rate / selected_test_failure_rate are the last and the selected policy on
-the final test set. Comparison runs (tag kind=comparison) hold tables and figures as
-artifacts under comparison/."""
+`<method or variant>-seed<k>`). Per-epoch metrics have step = epoch, grouped by what they
+measure: **robustness/failure_rate** (held-out test set) and **robustness/reward** first;
+robustness/validation_failure_rate picks the registered epoch; final_test/ holds the last and
+the selected policy on the final test set; then search/ (the GA and its curriculum), timing/
+and training/. Comparison runs (tag kind=comparison) hold tables and figures as artifacts
+under comparison/."""
 
 
 def experiment_id(mlflow_client: MlflowClient, name: str, note: str = EXPERIMENT_NOTE) -> str:
@@ -108,7 +110,7 @@ def reopen_run(run_id: str) -> None:
     client().update_run(run_id, status="RUNNING")
 
 
-EPOCH_MARKER = "failure_rate"
+EPOCH_MARKER = M.FAILURE_RATE
 """The metric whose point at ``step=epoch`` says that the epoch's batch was logged."""
 
 
@@ -118,7 +120,7 @@ def log_epochs_once(run_id: str, records: list[EpochRecord], store: RunStore) ->
     was killed, retried or resumed.
 
     An epoch's metrics go in one batch (one transaction in MLflow's store), after its
-    curriculum artifact; whether its ``failure_rate`` point exists tells whether it is logged.
+    curriculum artifact; whether its `EPOCH_MARKER` point exists tells whether it is logged.
     """
     mlflow_client = client()
     logged = {m.step for m in mlflow_client.get_metric_history(run_id, EPOCH_MARKER)}
@@ -138,16 +140,17 @@ def log_epochs_once(run_id: str, records: list[EpochRecord], store: RunStore) ->
 
 
 def log_final_test(run_id: str, final_test: FinalTest) -> None:
-    """The final test set's results: ``final_test_*`` (last epoch), ``selected_test_*``."""
+    """The final test set's results (``final_test/*``: the last epoch's and the selected
+    policy's)."""
     now = int(time.time() * 1000)
     values = {
-        "final_test_failure_rate": final_test.final.failure_rate,
-        "final_test_failure_rate_stderr": final_test.final.failure_rate_stderr,
-        "final_test_mean_reward": final_test.final.mean_reward,
-        "selected_test_failure_rate": final_test.selected.failure_rate,
-        "selected_test_failure_rate_stderr": final_test.selected.failure_rate_stderr,
-        "selected_test_mean_reward": final_test.selected.mean_reward,
-        "selected_epoch": float(final_test.selected_epoch),
+        M.FINAL_FAILURE_RATE: final_test.final.failure_rate,
+        M.FINAL_FAILURE_RATE_STDERR: final_test.final.failure_rate_stderr,
+        M.FINAL_REWARD: final_test.final.mean_reward,
+        M.SELECTED_FAILURE_RATE: final_test.selected.failure_rate,
+        M.SELECTED_FAILURE_RATE_STDERR: final_test.selected.failure_rate_stderr,
+        M.SELECTED_REWARD: final_test.selected.mean_reward,
+        M.SELECTED_EPOCH: float(final_test.selected_epoch),
     }
     client().log_batch(run_id, metrics=[Metric(k, float(v), now, 0) for k, v in values.items()])
 
@@ -242,7 +245,7 @@ def load_registered_policy(
     model_uri: str,
 ) -> tuple[Callable[[np.ndarray], np.ndarray], dict[str, Any]]:
     """The ``predict`` of a registered (or any MLflow) model and its ``model_config``
-    (``benchmark``, and ``environment``: `gc_lib.training.env_record`; empty for a model
+    (``benchmark``, and ``environment``: `gc_lib.rl.training.env_record`; empty for a model
     without them); `ModelUriError` in one line."""
     uri = tracking_uri()
     database = uri.removeprefix("sqlite:///")

@@ -1,4 +1,4 @@
-"""Shared fixtures: one core (`gc_lib.threads`), a competent reference lander, quiet Prefect."""
+"""Shared fixtures: single-threaded torch, a competent reference lander, quiet Prefect."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from gymnasium.envs.box2d.lunar_lander import heuristic
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
-from gc_lib.threads import single_core
+from gc_lib.system.threads import single_core
 
 single_core()
 

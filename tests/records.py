@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gc_lib.curriculum_generation import search_stats
+from gc_lib.ga.stats import search_stats
 from schemas.results import EpochRecord, EvaluationResult, TrainStats
 
 

@@ -26,3 +26,10 @@ def test_config_reference_is_current() -> None:
     from schemas.reference import config_reference
 
     assert (ROOT / "docs" / "config.md").read_text() == config_reference() + "\n"
+
+
+def test_metrics_reference_is_current() -> None:
+    from schemas.metrics import metrics_reference
+
+    header = (ROOT / "docs" / "metrics.md").read_text().split("\n\n| metric |")[0]
+    assert (ROOT / "docs" / "metrics.md").read_text() == f"{header}\n\n{metrics_reference()}"

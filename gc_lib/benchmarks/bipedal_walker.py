@@ -35,7 +35,7 @@ import numpy as np
 from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
 
 from gc_lib.benchmarks.scenario_env import ActuatorFailure, ScenarioMixin
-from gc_lib.tape import GeneTape, TapeGenerator, noise_stream
+from gc_lib.genome.tape import GeneTape, TapeGenerator, noise_stream
 
 DEFAULT_MAX_EPISODE_STEPS = 2000
 COURSE_SEED = 0

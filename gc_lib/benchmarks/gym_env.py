@@ -3,7 +3,7 @@
 
 `GymScenarioEnv` makes the environment with ``gymnasium.make`` and, while the environment's
 own ``reset`` runs (and during the steps the user declares, ``scenario_steps``), puts a
-`gc_lib.tape.TapeGenerator` in place of its ``np_random``: every draw takes the genome's next
+`gc_lib.genome.tape.TapeGenerator` in place of its ``np_random``: every draw takes the genome's next
 gene (a quantile) and maps it into that draw's range, falling back to the genome seed's stream
 when the genes run out. Between those moments ``np_random`` is the seed's per-step noise
 stream. So, with no change to the environment's code:
@@ -33,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 
 from gc_lib.benchmarks.scenario_env import ScenarioMixin
-from gc_lib.tape import GeneTape, TapeGenerator, noise_stream
+from gc_lib.genome.tape import GeneTape, TapeGenerator, noise_stream
 from schemas import Genome
 from schemas.config import FailureSpec
 

@@ -101,11 +101,24 @@ def get_benchmark(benchmark: str) -> BenchmarkSpec:
         raise KeyError(f"unknown benchmark {benchmark!r} (known: {known})") from None
 
 
+def episode_budget(benchmark: str, **kwargs: Any) -> int | None:
+    """The step budget an environment made with ``kwargs`` plays episodes to."""
+    env = make_env(benchmark, **kwargs)
+    budget = env.max_episode_steps
+    env.close()
+    return budget
+
+
 def make_env(benchmark: str, render_mode: str | None = None, **kwargs: Any) -> ScenarioEnv:
     """A bare environment of a built-in benchmark, or a `GymScenarioEnv` of a gymnasium id
-    (``failure`` and ``scenario_steps`` apply to those only)."""
+    (``failure`` and ``scenario_steps`` apply to those only: a built-in benchmark given them
+    is refused, ValueError, rather than silently built without them)."""
     if is_builtin(benchmark):
-        kwargs.pop("failure", None)
-        kwargs.pop("scenario_steps", None)
+        given = sorted({"failure", "scenario_steps"} & kwargs.keys())
+        if given:
+            raise ValueError(
+                f"{benchmark} defines its own failure and scenario; {' and '.join(given)} "
+                "are for gymnasium environments"
+            )
         return get_benchmark(benchmark).make(render_mode=render_mode, **kwargs)
     return GymScenarioEnv(benchmark, render_mode=render_mode, **kwargs)

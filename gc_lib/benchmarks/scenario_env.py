@@ -23,11 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from gc_lib.tape import GeneTape, TapeGenerator, noise_stream
+from gc_lib.genome.seeding import SEED_SPACE
+from gc_lib.genome.tape import GeneTape, TapeGenerator, noise_stream
 from schemas import Genome
-
-SEED_SPACE = 2**62
-"""Genome seeds drawn for training and the GA lie in [0, SEED_SPACE); test seeds above it."""
 
 
 @dataclass(frozen=True)

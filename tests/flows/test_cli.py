@@ -1,5 +1,8 @@
 """The ``gcurriculum`` command: bad input is one line, exit code 2, nothing written; good input
-evaluates and replays a trained run."""
+evaluates and replays a trained run.
+
+The bad-input cases run in this process (typer's runner, the same app object the console
+script calls); two of them, and the commands that train or replay, run as real processes."""
 
 from __future__ import annotations
 
@@ -11,7 +14,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
+from flows.cli import app
 from flows.genetic_curriculum import genetic_curriculum
 from schemas import Genome
 from schemas.presets import build_config
@@ -34,7 +39,11 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     [
         (["train", "--preset", "huge"], "preset: unknown preset 'huge'"),
         (["train", "--benchmark", "pong"], "benchmark: unknown benchmark 'pong'"),
-        (["train", "--method", "magic"], "method: Input should be"),
+        (["train", "--method", "magic"], "method: unknown method 'magic' (known: gc, base"),
+        (["train", "--method", "rararl", "--set", "agent.backend=sbx"], "agent.backend: rararl"),
+        (["train", "--set", "agent.backend=jax"], "agent.backend: Input should be 'sb3' or 'sbx'"),
+        (["train", "--set", "init_from=/nonexistent/dir"], "init_from: no policy.zip in /nonex"),
+        (["train", "--method", "poet", "--set", "init_from=x"], "init_from: poet cannot start"),
         (["train", "--set", "ga.mutation_prob=3"], "ga.mutation_prob: Input should be less"),
         (["train", "--set", "nonsense"], "--set expects KEY=VALUE"),
         (["train", "--set", "agent.net_arch=[0]"], "agent.net_arch.0: Input should be greater"),
@@ -73,7 +82,9 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["train", "--env-id", "Pendulum-v1", "--preset", "paper"], "preset: unknown preset"),
     ],
 )
-def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message) -> None:
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(
+    tmp_path, monkeypatch, args, message
+) -> None:
     (tmp_path / "bad.json").write_text("{ not json")
     (tmp_path / "nan.json").write_text(
         '{"benchmark": "lunar-lander", "seed": 1, "genes": [0.5, NaN]}'
@@ -88,12 +99,31 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, message
         'overrides = { "ga.random_share" = 1.0 }\n'
     )
     before = set(tmp_path.iterdir())
-    result = _cli(*args, cwd=tmp_path)
-    assert result.returncode == 2, result.stderr
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'mlflow.db'}")
+    monkeypatch.setenv("COLUMNS", "200")
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2, result.output
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, result.stderr
     assert lines[0].startswith("error: ") and message in lines[0]
     assert set(tmp_path.iterdir()) == before  # no mlflow.db, no runs/, nothing
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["train", "--method", "magic"], "method: unknown method 'magic'"),
+        (["train", "--set", "init_from=/nonexistent/dir"], "init_from: no policy.zip in"),
+    ],
+)
+def test_bad_input_from_the_installed_command_is_one_line(tmp_path, args, message) -> None:
+    """The same in a real process of the console entry point: exit code 2, one line."""
+    result = _cli(*args, cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert lines == [lines[0]] and lines[0].startswith("error: ") and message in lines[0]
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> None:
@@ -194,8 +224,8 @@ def test_a_policy_of_another_benchmark_is_refused(trained_run) -> None:
 def test_render_without_an_opengl_backend_is_one_line(tmp_path) -> None:
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from gc_lib.agents import make_agent, save_checkpoint
     from gc_lib.benchmarks import make_env
+    from gc_lib.rl.agents import make_agent, save_checkpoint
 
     config = build_config("hopper", "smoke")
     model = make_agent(config.agent, DummyVecEnv([lambda: make_env("hopper")]), seed=0)
@@ -226,15 +256,21 @@ def test_render_without_an_opengl_backend_is_one_line(tmp_path) -> None:
     assert not (tmp_path / "hop.gif").exists()
 
 
-def test_mark_failed_never_hides_the_original_error(monkeypatch) -> None:
-    """With MLflow unreachable, closing the run only logs a warning."""
+def test_mark_failed_never_hides_the_original_error(monkeypatch, caplog) -> None:
+    """With MLflow unreachable, closing the run raises nothing and only logs a warning."""
+    import logging
+
     from schemas.results import RunHandle
     from tasks.stages import mark_failed
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:9")
     monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
     monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "2")
-    mark_failed(RunHandle(run_dir="x", mlflow_run_id="0" * 32, next_epoch=1))
+    with caplog.at_level(logging.WARNING, logger="tasks.stages"):
+        mark_failed(RunHandle(run_dir="x", mlflow_run_id="0" * 32, next_epoch=1), "KILLED")
+    warnings = [r for r in caplog.records if r.name == "tasks.stages"]
+    assert len(warnings) == 1 and warnings[0].levelno == logging.WARNING
+    assert warnings[0].getMessage().startswith(f"could not mark MLflow run {'0' * 32} KILLED: ")
 
 
 def test_benchmark_is_read_from_a_registered_model_name() -> None:

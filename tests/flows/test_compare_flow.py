@@ -7,8 +7,9 @@ from pathlib import Path
 from mlflow import MlflowClient
 
 from flows.compare import compare_methods
-from gc_lib.methods import METHODS
-from gc_lib.run_store import RunStore
+from gc_lib.methods.registry import METHODS
+from gc_lib.results.run_store import RunStore
+from schemas import metrics as M
 from schemas.config import CompareConfig, Variant
 from tasks.tracking import tracking_uri
 
@@ -35,9 +36,9 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
         assert run.data.tags["method"] == row.method and run.data.tags["label"] == row.label
         final = run.data.metrics
         # single seed: the run's own values, on its final test set
-        assert row.failure_rate.per_seed == [final["final_test_failure_rate"]]
-        assert row.selected_failure_rate.mean == final["selected_test_failure_rate"]
-        assert row.failure_auc.mean == final["failure_rate"]  # one epoch: AUC = its rate
+        assert row.failure_rate.per_seed == [final[M.FINAL_FAILURE_RATE]]
+        assert row.selected_failure_rate.mean == final[M.SELECTED_FAILURE_RATE]
+        assert row.failure_auc.mean == final[M.FAILURE_RATE]  # one epoch: AUC = its rate
         assert row.stderr_over == "test set" and row.test_scenarios == 8
     generation = RunStore(directory / "gc-generation-seed0").read_manifest()
     assert generation.config.ga.consumption == "generation"

@@ -21,8 +21,9 @@ from pathlib import Path
 import pytest
 from mlflow import MlflowClient
 
-from gc_lib.agents import load_agent
-from gc_lib.run_store import RunStore
+from gc_lib.results.run_store import RunStore
+from gc_lib.rl.agents import load_agent
+from schemas import metrics as M
 from tests.agent_state import BACKENDS, same_weights
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
@@ -120,7 +121,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     for key in epoch_keys:
         steps = [m.step for m in client.get_metric_history(mlflow_run.info.run_id, key)]
         assert sorted(steps) == [1, 2, 3], key
-    for key in ("failure_rate", "mean_reward", "curriculum_coverage"):
+    for key in (M.FAILURE_RATE, M.REWARD, M.COVERAGE, M.BRED_SHARE):
         history = client.get_metric_history(mlflow_run.info.run_id, key)
         ref_history = client.get_metric_history(ref_manifest.mlflow_run_id, key)
         assert sorted((m.step, m.value) for m in history) == sorted(

@@ -17,8 +17,9 @@ from mlflow import MlflowClient
 import tests.envs.gusty
 from flows.compare import compare_methods
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.run_store import RunStore
-from gc_lib.training import env_kwargs_of_record
+from gc_lib.benchmarks.options import env_kwargs_of_record
+from gc_lib.results.run_store import RunStore
+from schemas import metrics as M
 from schemas.config import CompareConfig, FailureSpec
 from schemas.presets import build_config
 from tasks import registry
@@ -43,7 +44,7 @@ def test_a_stock_environment_trains_through_the_flow(mlflow_store: Path, env_id:
     assert experiment is not None and summary.experiment_name == experiment.name
     run = client.get_run(summary.mlflow_run_id)
     assert run.info.status == "FINISHED"
-    assert [m.step for m in client.get_metric_history(run.info.run_id, "failure_rate")] == [1]
+    assert [m.step for m in client.get_metric_history(run.info.run_id, M.FAILURE_RATE)] == [1]
     store = RunStore(summary.run_dir)
     curriculum = store.read_curriculum(1)
     record = store.read_manifest().epochs[0]
@@ -57,6 +58,22 @@ def test_a_stock_environment_trains_through_the_flow(mlflow_store: Path, env_id:
     assert model_config["benchmark"] == env_id
     assert env_kwargs_of_record(model_config["environment"]) == expected
     assert registry.version_info(f"gcurriculum-{env_id}-gc", "1").env_options == expected
+
+
+def test_an_environment_without_a_failure_predicate_trains_and_registers(
+    mlflow_store: Path,
+) -> None:
+    """No ``--failure``: the documented default (an episode fails when the environment
+    terminates it; Pendulum never does) all the way to the registered model."""
+    config = build_config("Pendulum-v1", "smoke", method="gc", overrides={"epochs": 1})
+    assert config.env.failure is None
+    summary = genetic_curriculum(config, str(mlflow_store / "run"))
+    assert summary.model_uri == "models:/gcurriculum-Pendulum-v1-gc/1"
+    record = RunStore(summary.run_dir).read_manifest().epochs[0]
+    assert record.evaluation.failures == 0 and record.evaluation.outcomes == {"timeout": 8}
+    _, model_config = load_registered_policy(summary.model_uri)
+    expected = {"failure": None, "scenario_steps": (), "max_episode_steps": 100}
+    assert env_kwargs_of_record(model_config["environment"]) == expected
 
 
 def test_an_environment_class_of_ones_own_from_python(mlflow_store: Path) -> None:

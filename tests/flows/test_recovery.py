@@ -13,7 +13,8 @@ import pytest
 from mlflow import MlflowClient
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.run_store import KEPT_BUFFERS, RollbackError, RunStore
+from gc_lib.results.run_store import KEPT_BUFFERS, RollbackError, RunStore
+from schemas import metrics as M
 from schemas.presets import build_config
 
 
@@ -76,7 +77,7 @@ def test_a_damaged_epoch_is_named_and_rolled_back(three_epochs: RunStore, mlflow
     client = MlflowClient(f"sqlite:///{db}")
     new_run = client.get_run(manifest.mlflow_run_id)
     assert manifest.mlflow_run_id != old_run and new_run.info.status == "FINISHED"
-    history = client.get_metric_history(new_run.info.run_id, "failure_rate")
+    history = client.get_metric_history(new_run.info.run_id, M.FAILURE_RATE)
     assert sorted(m.step for m in history) == [1, 2, 3]  # 1-2 copied, 3 trained again
     assert client.get_run(old_run).data.tags["rolled_back_to"].startswith(new_run.info.run_id)
     assert new_run.data.tags["rolled_back_from"] == f"{old_run} (epoch 2)"
@@ -94,5 +95,5 @@ def test_resume_from_another_directory_logs_to_the_runs_own_store(mlflow_store: 
     assert not (elsewhere / "mlflow.db").exists()
     manifest = RunStore(mlflow_store / "run").read_manifest()
     client = MlflowClient(f"sqlite:///{mlflow_store / 'mlflow.db'}")
-    history = client.get_metric_history(manifest.mlflow_run_id, "failure_rate")
+    history = client.get_metric_history(manifest.mlflow_run_id, M.FAILURE_RATE)
     assert sorted(m.step for m in history) == [1, 2]

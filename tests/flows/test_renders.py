@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from mlflow import MlflowClient
 
-from gc_lib.rollout import RolloutPool
-from gc_lib.scenarios import ScenarioSampler
+from gc_lib.rl.rollout import RolloutPool
+from gc_lib.rl.scenarios import ScenarioSampler
 from tasks import tracking
 from tasks.renders import render_failures
 

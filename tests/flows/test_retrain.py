@@ -17,10 +17,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from flows.genetic_curriculum import genetic_curriculum
 from flows.retrain import retrain
-from gc_lib.agents import load_agent, make_agent, save_checkpoint
 from gc_lib.benchmarks import make_env
-from gc_lib.run_store import RunStore
-from gc_lib.scenarios import held_out_scenarios
+from gc_lib.results.run_store import RunStore
+from gc_lib.rl.agents import load_agent, make_agent, save_checkpoint
+from gc_lib.rl.scenarios import held_out_scenarios
 from schemas.archive import ArchiveEntry, FailureArchive
 from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig

@@ -21,6 +21,7 @@ import pytest
 import yaml
 
 from flows.stack import COMPOSE_HEADER, SERVICES, Stack, compose_document, initdb_sql
+from schemas import metrics as M
 
 ROOT = Path(__file__).resolve().parents[2]
 HAS_POSTGRES = bool(list(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))) or bool(
@@ -100,7 +101,7 @@ def test_stack_up_run_a_deployment_and_down() -> None:
             experiment = client.get_experiment_by_name("gcurriculum-lunar-lander")
             (run,) = client.search_runs([experiment.experiment_id])
             assert run.info.status == "FINISHED"
-            history = client.get_metric_history(run.info.run_id, "failure_rate")
+            history = client.get_metric_history(run.info.run_id, M.FAILURE_RATE)
             assert [m.step for m in history] == [1]
             versions = client.search_model_versions("name = 'gcurriculum-lunar-lander-gc'")
             assert [v.run_id for v in versions] == [run.info.run_id]

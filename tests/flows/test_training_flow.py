@@ -14,34 +14,36 @@ import pytest
 from mlflow import MlflowClient
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.agents import load_agent
 from gc_lib.benchmarks import make_env
-from gc_lib.run_store import RunStore
-from gc_lib.seeding import VALIDATION_SEED_BASE
+from gc_lib.genome.seeding import VALIDATION_SEED_BASE
+from gc_lib.results.run_store import RunStore
+from gc_lib.rl.agents import load_agent
 from schemas import Curriculum
+from schemas import metrics as M
 from schemas.presets import build_config
 from tasks.stages import ResumeMismatch
 from tasks.tracking import tracking_uri
 
 EPOCH_METRICS = (
-    "failure_rate",
-    "failure_rate_stderr",
-    "mean_reward",
-    "reward_stderr",
-    "curriculum_size",
-    "ga_iterations",
-    "ga_episodes",
-    "mean_genome_length",
-    "mean_realised_length",
-    "fallback_share",
-    "mean_genetic_distance",
-    "curriculum_coverage",
-    "validation_failure_rate",
-    "validation_mean_reward",
-    "env_steps_total",
-    "ga_seconds",
-    "train_seconds",
-    "eval_seconds",
+    M.FAILURE_RATE,
+    M.FAILURE_RATE_STDERR,
+    M.REWARD,
+    M.REWARD_STDERR,
+    M.CURRICULUM_SIZE,
+    M.BRED_SHARE,
+    M.ITERATIONS,
+    M.SEARCH_EPISODES,
+    M.GENOME_LENGTH,
+    M.REALISED_LENGTH,
+    M.FALLBACK_SHARE,
+    M.TRAIN_DISTANCE,
+    M.COVERAGE,
+    M.VALIDATION_FAILURE_RATE,
+    M.VALIDATION_REWARD,
+    M.ENV_STEPS_TOTAL,
+    M.SEARCH_SECONDS,
+    M.TRAIN_SECONDS,
+    M.EVAL_SECONDS,
 )
 
 
@@ -72,9 +74,11 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
         assert [step for step, _ in history] == [1, 2], key
     store = RunStore(summary.run_dir)
     for record in manifest.epochs:
-        logged = dict(_history(client, run.info.run_id, "failure_rate"))
+        logged = dict(_history(client, run.info.run_id, M.FAILURE_RATE))
         assert logged[record.epoch] == record.evaluation.failure_rate
-        coverage = dict(_history(client, run.info.run_id, "curriculum_coverage"))
+        bred = dict(_history(client, run.info.run_id, M.BRED_SHARE))
+        assert bred[record.epoch] == record.ga.bred_share
+        coverage = dict(_history(client, run.info.run_id, M.COVERAGE))
         assert coverage[record.epoch] == record.train.curriculum_coverage > 0
         curriculum = store.read_curriculum(record.epoch)
         # sized: the curriculum is as long as the epoch's expected episodes, at most M_train
@@ -86,7 +90,7 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     test_set = store.read_test_set()
     assert [g.seed for g in validation] == [VALIDATION_SEED_BASE + i for i in range(4)]
     assert not {g.seed for g in validation} & {g.seed for g in test_set}
-    steps = [v for _, v in _history(client, run.info.run_id, "env_steps_total")]
+    steps = [v for _, v in _history(client, run.info.run_id, M.ENV_STEPS_TOTAL)]
     assert steps[1] > steps[0] > config.steps_per_epoch
 
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id, "curricula")}
@@ -109,9 +113,9 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
     assert f"{100 * final_test.selected.failure_rate:.2f} %" in note
     assert final_test.selected_epoch == manifest.selected_epoch
     metrics = run.data.metrics
-    assert metrics["final_test_failure_rate"] == final_test.final.failure_rate
-    assert metrics["selected_test_failure_rate"] == final_test.selected.failure_rate
-    assert metrics["selected_epoch"] == final_test.selected_epoch
+    assert metrics[M.FINAL_FAILURE_RATE] == final_test.final.failure_rate
+    assert metrics[M.SELECTED_FAILURE_RATE] == final_test.selected.failure_rate
+    assert metrics[M.SELECTED_EPOCH] == final_test.selected_epoch
 
     assert summary.model_uri == "models:/gcurriculum-lunar-lander-gc/1"
     mlflow.set_tracking_uri(tracking_uri())
@@ -183,7 +187,7 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     assert second.mlflow_run_id == first.mlflow_run_id
     assert second.epochs[0] == epoch_one
     client = MlflowClient(tracking_uri())
-    assert [s for s, _ in _history(client, first.mlflow_run_id, "failure_rate")] == [1, 2]
+    assert [s for s, _ in _history(client, first.mlflow_run_id, M.FAILURE_RATE)] == [1, 2]
     assert client.get_run(first.mlflow_run_id).info.status == "FINISHED"
     json.loads(store.curriculum_path(2).read_text())  # rewritten whole
 
@@ -202,7 +206,7 @@ def test_every_benchmark_trains_through_the_same_flow(mlflow_store: Path, benchm
     run = client.get_run(summary.mlflow_run_id)
     assert run.info.status == "FINISHED"
     assert client.get_experiment(run.info.experiment_id).name == f"gcurriculum-{benchmark}"
-    assert [s for s, _ in _history(client, run.info.run_id, "failure_rate")] == [1, 2]
+    assert [s for s, _ in _history(client, run.info.run_id, M.FAILURE_RATE)] == [1, 2]
     store = RunStore(summary.run_dir)
     first = store.read_curriculum(1)  # the untrained agent fails within the smoke budget
     assert first.benchmark == benchmark and first.genomes

@@ -68,8 +68,8 @@ def test_unknown_benchmark_preset_and_method() -> None:
         build_config("pong", "smoke")
     with pytest.raises(ConfigError, match=r"^preset: unknown preset 'huge'"):
         build_config("lunar-lander", "huge")
-    with pytest.raises(ConfigError, match=r"^method: Input should be"):
-        build_config("lunar-lander", "smoke", method="magic")
+    with pytest.raises(ConfigError, match=r"^method: String should match pattern"):
+        build_config("lunar-lander", "smoke", method="Magic!")  # which ids exist: gc_lib
 
 
 def test_overrides_apply_and_flatten_to_params() -> None:

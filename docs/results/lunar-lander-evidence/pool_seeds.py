@@ -25,8 +25,13 @@ import subprocess
 from pathlib import Path
 from types import SimpleNamespace
 
-from gc_lib.comparison import comparison_curves, method_results, results_markdown, seed_estimate
-from gc_lib.run_store import RunStore
+from gc_lib.results.comparison import (
+    comparison_curves,
+    method_results,
+    results_markdown,
+    seed_estimate,
+)
+from gc_lib.results.run_store import RunStore
 from schemas.results import MethodResult, RunSummary, SeedEstimate
 
 HERE = Path(__file__).resolve().parent

@@ -1,0 +1,155 @@
+"""``compare`` and ``report``: methods × seeds trained and tabulated, or finished runs tabulated."""
+
+from __future__ import annotations
+
+import os
+from collections import Counter
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+from pydantic import ValidationError
+
+from flows.cli.support import UsageError, fail, interruptible, parse_overrides
+from flows.console import err, out
+from schemas.presets import ConfigError, format_validation_error
+
+if TYPE_CHECKING:
+    pass
+
+app = typer.Typer()
+
+
+def _read_spec(path: Path) -> dict[str, Any]:
+    """A comparison spec (TOML: the fields of `CompareConfig`)."""
+    import tomllib
+
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise UsageError(f"spec: {path} does not exist") from None
+    except tomllib.TOMLDecodeError as error:
+        raise UsageError(f"spec: {path} is not valid TOML ({error})") from None
+
+
+@app.command()
+def compare(
+    benchmark: Annotated[str | None, typer.Option(help="Default: lunar-lander.")] = None,
+    methods: Annotated[
+        str | None, typer.Option(help="Comma-separated, e.g. gc,base,random-failure.")
+    ] = None,
+    seeds: Annotated[int | None, typer.Option(help="Seeds 0..N-1 per method.")] = None,
+    preset: Annotated[str | None, typer.Option(help="Default: demo.")] = None,
+    spec_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--spec",
+            help="TOML file with the comparison (benchmark, preset, seeds, methods, variants "
+            "with their own overrides and seeds, overrides); the options above override it.",
+        ),
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="KEY=VALUE override for every run.")
+    ] = None,
+    directory: Annotated[
+        Path | None, typer.Option("--dir", help="Comparison directory; an existing one resumes.")
+    ] = None,
+    workers: Annotated[
+        int,
+        typer.Option(
+            min=1,
+            help="Runs at a time: worker processes of a local Dask cluster (default: one per "
+            "core); 1 trains them one after the other.",
+        ),
+    ] = os.cpu_count() or 1,
+    address: Annotated[
+        str | None, typer.Option(help="Run on an existing Dask scheduler, e.g. tcp://host:8786.")
+    ] = None,
+) -> None:
+    """Train methods (or variants) × seeds with one preset; print and log the paper's tables.
+
+    Runs go to a local Dask cluster, one single-threaded worker per core (or --address);
+    several processes can also share one --dir: each trains the runs no other holds.
+    """
+    try:
+        from flows.compare import check_cluster, comparison_spec, run_configs
+
+        spec = comparison_spec(
+            _read_spec(spec_file) if spec_file is not None else None,
+            benchmark=benchmark,
+            methods=[m.strip() for m in methods.split(",") if m.strip()] if methods else None,
+            seeds=seeds,
+            preset=preset,
+            overrides=parse_overrides(set_ or []),
+        )
+        configs = run_configs(spec)
+        check_cluster(address)
+    except ValidationError as error:
+        raise fail(format_validation_error(error)) from None
+    except (ConfigError, UsageError) as error:
+        raise fail(str(error)) from None
+    from flows.compare import compare_methods, default_compare_dir
+
+    err.print(
+        f"comparing {len(configs)} runs: {', '.join(spec.labels())}, {spec.preset} preset",
+        highlight=False,
+    )
+    where = str(directory) if directory else default_compare_dir(spec)
+    again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
+    with interruptible(f"finished runs and committed epochs are kept in {where}", again):
+        summary = compare_methods(spec, where, workers, address)
+    from gc_lib.results.comparison import ablation_markdown, results_markdown
+
+    out.print(results_markdown(summary.rows, summary.benchmark), highlight=False)
+    out.print(ablation_markdown(summary.rows), highlight=False)
+    out.print(f"comparison MLflow run id {summary.mlflow_run_id}", highlight=False)
+    for failure in summary.failed:
+        err.print(f"run {failure.run_dir} failed: {failure.error}", highlight=False)
+    if summary.failed:
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def report(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories to tabulate together.")],
+    out_dir: Annotated[
+        Path, typer.Option("--out", help="Directory for results.md and curves.png.")
+    ],
+    labels: Annotated[
+        str | None,
+        typer.Option(
+            help="Comma-separated row name per run dir (runs sharing one are pooled as seeds); "
+            "default: each run's method."
+        ),
+    ] = None,
+) -> None:
+    """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
+    from gc_lib.results.comparison_report import write_comparison
+    from gc_lib.results.run_store import RunDirError, RunStore
+
+    names = [x.strip() for x in labels.split(",")] if labels is not None else None
+    if names is not None and (len(names) != len(run_dirs) or not all(names)):
+        raise fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
+    try:
+        runs = [RunStore(d).summary() for d in run_dirs]
+    except RunDirError as error:
+        raise fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
+    if names is not None:
+        runs = [r.model_copy(update={"label": n}) for r, n in zip(runs, names, strict=True)]
+    runs = [r for r in runs if r.epochs]
+    rows_of = Counter((r.label, r.seed) for r in runs)
+    twice = [key for key, n in rows_of.items() if n > 1]
+    if twice:
+        label, seed = twice[0]
+        raise fail(f"run_dirs: two runs of {label} with seed {seed}; name them apart with --labels")
+    if not runs:
+        raise fail("run_dirs: none of these runs has a committed epoch yet")
+    benchmarks = {r.benchmark for r in runs}
+    if len(benchmarks) > 1:
+        raise fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
+    labels = list(dict.fromkeys(r.label for r in runs))
+    title = f"{runs[0].benchmark}: {', '.join(labels)}"
+    files = write_comparison(runs, labels, out_dir, title, per_run_tables=True)
+    out.print(files.results_md, highlight=False)
+    written = [out_dir / "results.md", files.curves, *([files.tsne] if files.tsne else [])]
+    out.print(f"wrote {', '.join(map(str, written))}", highlight=False)

@@ -1,0 +1,86 @@
+"""``gcurriculum stack up | down | status | compose | auth-config``: the server stack."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from flows.cli.support import fail
+from flows.console import out
+
+StackDir = Annotated[Path, typer.Option("--dir", help="Where the stack keeps its state.")]
+
+
+app = typer.Typer()
+stack_app = typer.Typer(
+    help="PostgreSQL + Prefect server + MLflow server (auth) + worker, on 127.0.0.1.",
+    no_args_is_help=True,
+)
+app.add_typer(stack_app, name="stack")
+
+
+@stack_app.command()
+def up(directory: StackDir = Path(".stack")) -> None:
+    """Start the stack (credentials are generated into DIR/stack.env on first use)."""
+    from flows.stack import Stack, StackError
+
+    try:
+        Stack(directory).up(lambda line: out.print(line, highlight=False))
+    except StackError as error:
+        raise fail(str(error)) from None
+    out.print(f"point runs at it: set -a; . {directory / 'stack.env'}; set +a", highlight=False)
+
+
+@stack_app.command()
+def down(directory: StackDir = Path(".stack")) -> None:
+    """Stop everything `stack up` started (data stays in DIR)."""
+    from flows.stack import Stack
+
+    Stack(directory).down(lambda line: out.print(line, highlight=False))
+
+
+@stack_app.command()
+def status(directory: StackDir = Path(".stack")) -> None:
+    """Which services are up (exit 1 if any is down)."""
+    from flows.stack import Stack
+
+    states = Stack(directory).status()
+    for name, healthy in states.items():
+        out.print(f"{name:9s} {'up' if healthy else 'down'}", highlight=False)
+    if not all(states.values()):
+        raise typer.Exit(code=1)
+
+
+@stack_app.command()
+def compose(
+    out_dir: Annotated[Path, typer.Option("--out", help="Folder to write into.")] = Path("docker"),
+) -> None:
+    """(Re)generate docker/compose.yaml and docker/initdb.sql from the stack's description."""
+    import yaml
+
+    from flows.stack import COMPOSE_HEADER, compose_document, initdb_sql
+
+    text = COMPOSE_HEADER + yaml.safe_dump(compose_document(), sort_keys=False, width=100)
+    (out_dir / "compose.yaml").write_text(text)
+    (out_dir / "initdb.sql").write_text(initdb_sql())
+    out.print(f"wrote {out_dir / 'compose.yaml'} and {out_dir / 'initdb.sql'}")
+
+
+@stack_app.command("auth-config")
+def auth_config_command(
+    out_file: Annotated[Path, typer.Option("--out")],
+    host: Annotated[str, typer.Option()] = "127.0.0.1",
+    port: Annotated[int, typer.Option()] = 5432,
+) -> None:
+    """Write MLflow's basic-auth config from POSTGRES_USER / POSTGRES_PASSWORD (containers)."""
+    from flows.stack import auth_config, auth_database_uri
+
+    missing = [k for k in ("POSTGRES_USER", "POSTGRES_PASSWORD") if not os.environ.get(k)]
+    if missing:
+        raise fail(f"{missing[0]}: not set")
+    values = {k: os.environ[k] for k in ("POSTGRES_USER", "POSTGRES_PASSWORD")}
+    out_file.write_text(auth_config(auth_database_uri(values, host, port)))
+    out_file.chmod(0o600)

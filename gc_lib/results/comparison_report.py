@@ -1,0 +1,80 @@
+"""The files a comparison leaves for a person to read: ``results.md`` (the paper's tables, per
+seed), ``curves.png`` (failure rate against training and environment steps) and ``tsne.png``
+(the curricula mapped by genetic distance). `gcurriculum compare` and `gcurriculum report`
+both write them through `write_comparison`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from gc_lib.results.comparison import (
+    ablation_markdown,
+    comparison_curves,
+    method_results,
+    results_markdown,
+)
+from gc_lib.results.curriculum_map import curricula_tsne
+from gc_lib.results.reporting import epochs_markdown
+from gc_lib.results.run_store import RunStore
+from schemas import Genome
+from schemas.results import MethodResult, RunSummary
+
+TSNE_BACKGROUND = 300
+"""Test scenarios drawn as the background of the tSNE map."""
+
+
+@dataclass(frozen=True)
+class ComparisonFiles:
+    rows: list[MethodResult]
+    results_md: str
+    ablation_md: str
+    tables_md: str
+    """Title, both tables and the figures, as written to ``results.md``."""
+    curves: Path
+    tsne: Path | None
+
+
+def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
+    """Test scenarios of the first run that kept its test set (a run record copied without
+    its scenario files, as docs/results keeps them, has none: the map then has no background)."""
+    for run in runs:
+        store = RunStore(run.run_dir)
+        if store.test_set_path.exists():
+            return store.read_test_set()[:TSNE_BACKGROUND]
+    return []
+
+
+def write_comparison(
+    runs: Sequence[RunSummary],
+    labels: Sequence[str],
+    directory: Path,
+    title: str,
+    *,
+    per_run_tables: bool = False,
+) -> ComparisonFiles:
+    """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png."""
+    rows = method_results(runs, labels)
+    benchmark = runs[0].benchmark
+    directory.mkdir(parents=True, exist_ok=True)
+    curves = comparison_curves(runs, labels, directory / "curves.png", title)
+    background = _tsne_background(runs)
+    tsne = curricula_tsne(
+        runs, labels, background, directory / "tsne.png", f"{title}: curricula (tSNE)"
+    )
+    results_md = results_markdown(rows, benchmark)
+    ablation_md = ablation_markdown(rows)
+    parts = [f"# {title}\n", results_md, "## Ablation\n", ablation_md]
+    parts.append("![failure rate per training step and per environment step](curves.png)\n")
+    if tsne is not None:
+        parts.append("![curricula by genetic distance (tSNE), test scenarios in grey](tsne.png)\n")
+    tables_md = "\n".join(parts)
+    text = tables_md
+    if per_run_tables:
+        for run in runs:
+            text += f"\n## {run.label}, seed {run.seed} (`{run.run_dir}`)\n\n"
+            text += epochs_markdown(run.epochs)
+    (directory / "results.md").write_text(text)
+    return ComparisonFiles(rows, results_md, ablation_md, tables_md, curves, tsne)

@@ -1,0 +1,87 @@
+"""Where a policy to evaluate or replay comes from: a run directory (its selected epoch), an
+epoch directory or a ``policy.zip`` — and whether it fits a benchmark.
+
+Every problem is a `PolicySourceError` with a one-line message naming the option
+(``checkpoint: ...``), for the command line to print as is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gc_lib.benchmarks import make_env
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.results.run_store import RunDirError, RunStore
+from gc_lib.rl.agents import POLICY_FILE, load_policy_file
+from gc_lib.rl.policies import Policy, SB3Policy
+
+
+class PolicySourceError(ValueError):
+    """The policy cannot be loaded, or does not fit the benchmark (one-line message)."""
+
+
+@dataclass(frozen=True)
+class LoadedPolicy:
+    policy: Policy
+    benchmark: str | None
+    """The benchmark the source says it was trained on (None: unknown)."""
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """What the run's environments were made with (`gc_lib.benchmarks.options.env_kwargs`:
+    its step budget, a gymnasium environment's failure spec and scenario steps); empty when
+    the source does not say (the benchmark's defaults)."""
+
+    def options(self, max_episode_steps: int | None = None) -> dict[str, Any]:
+        """``env_options``, with another step budget if one is given."""
+        if max_episode_steps is None:
+            return dict(self.env_options)
+        return {**self.env_options, "max_episode_steps": max_episode_steps}
+
+
+def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPolicy:
+    """The policy of a run directory (its validation-selected epoch), an epoch directory or a
+    policy file; ``benchmark`` overrides the run's."""
+    options: dict[str, Any] = {}
+    if checkpoint.is_dir() and (checkpoint / "manifest.json").exists():
+        store = RunStore(checkpoint)
+        try:
+            manifest = store.read_manifest()
+        except RunDirError as error:
+            raise PolicySourceError(f"checkpoint: {error}") from None
+        benchmark = benchmark or manifest.config.benchmark
+        options = env_kwargs(manifest.config)
+        checkpoint = store.policy_path(manifest.selected_epoch if manifest.epochs else 0)
+    elif checkpoint.is_dir():
+        checkpoint = checkpoint / POLICY_FILE
+    if not checkpoint.exists():
+        raise PolicySourceError(f"checkpoint: {checkpoint} does not exist")
+    try:
+        model = load_policy_file(checkpoint)
+    except ValueError as error:
+        raise PolicySourceError(f"checkpoint: {error}") from None
+    return LoadedPolicy(SB3Policy(model), benchmark, options)
+
+
+def check_fits(policy: Policy, benchmark: str, source: str) -> None:
+    """One action on the benchmark's first observation: a policy of another benchmark (other
+    observation or action shapes) fails here, in one line, instead of deep in a rollout."""
+    try:
+        env = make_env(benchmark)
+    except ValueError as error:
+        raise PolicySourceError(str(error)) from None
+    obs, _ = env.reset(seed=0)
+    expected = env.action_space.shape
+    env.close()
+    try:
+        actions = np.asarray(policy(obs[None, :].astype(np.float32)))
+        fits = actions.shape[1:] == expected
+    except Exception:
+        fits = False
+    if not fits:
+        raise PolicySourceError(
+            f"{source}: this policy does not fit {benchmark} (observations of shape "
+            f"{obs.shape}, actions of shape {expected})"
+        )

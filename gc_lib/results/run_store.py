@@ -1,0 +1,320 @@
+"""The run directory: where every epoch's outputs land before the next epoch starts.
+
+Layout::
+
+    RUN_DIR/
+      manifest.json          config, MLflow run id, committed epochs (written last, atomically)
+      test_set.json          the held-out test scenarios (fixed per benchmark and size)
+      validation_set.json    the held-out validation scenarios (selects the deployed epoch)
+      epochs/0000/           the untrained agent (policy.zip, policy.buffer.pkl)
+      epochs/0001/           curriculum.json, ga_stats.json, policy.zip, policy.buffer.pkl,
+                             train_stats.json, test_failures.json (which test scenarios
+                             failed), and search_state.json for methods with state across
+                             epochs (SPDL, FPO, POET); the evaluation goes into the manifest's
+                             epoch record, built from these stats
+      ...
+
+An epoch counts only once the manifest lists it; everything after the last committed epoch is
+redone on resume, starting from that epoch's checkpoint. The newest two committed epochs keep
+their replay buffers (resume needs the newest; ``resume --from-epoch`` can fall back to the one
+before it); older ones are pruned. Every file is replaced durably (`gc_lib.system.durable`).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import pickle
+import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, POLICY_FILE
+from gc_lib.system.durable import write_atomic
+from schemas import Curriculum, Genome
+from schemas.presets import format_validation_error
+from schemas.results import (
+    EpochRecord,
+    EvaluationResult,
+    RunManifest,
+    RunSummary,
+    SearchStats,
+    TrainStats,
+)
+
+KEPT_BUFFERS = 2
+"""Committed epochs whose replay buffers are kept: the newest (resume) and the one before it
+(``gcurriculum resume --from-epoch``, when the newest checkpoint is damaged)."""
+
+
+class RunDirBusy(RuntimeError):
+    """Another process is training in this run directory."""
+
+
+class RollbackError(ValueError):
+    """A rollback asked for an epoch that cannot be continued from."""
+
+
+class CheckpointError(ValueError):
+    """A committed epoch's files cannot be read; the message says how to recover."""
+
+
+class RunDirError(ValueError):
+    """A run directory's manifest is missing or unreadable (the message is one line)."""
+
+
+def write_genomes(path: Path, genomes: list[Genome]) -> None:
+    """One genome per line (JSON lines), atomically."""
+    write_atomic(path, "".join(g.model_dump_json() + "\n" for g in genomes))
+
+
+def read_genomes(path: Path) -> list[Genome]:
+    return [Genome.model_validate_json(line) for line in path.read_text().splitlines() if line]
+
+
+class RunStore:
+    """Paths and atomic reads / writes of one run directory."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / "manifest.json"
+
+    @property
+    def test_set_path(self) -> Path:
+        return self.root / "test_set.json"
+
+    def epoch_dir(self, epoch: int) -> Path:
+        return self.root / "epochs" / f"{epoch:04d}"
+
+    def curriculum_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "curriculum.json"
+
+    def policy_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / POLICY_FILE
+
+    @contextmanager
+    def lock(self, wait: bool = False) -> Iterator[None]:
+        """Hold the run directory exclusively.
+
+        A second process gets `RunDirBusy` at once, or with ``wait`` blocks until the first
+        releases it.
+        """
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".lock", "w") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+            except BlockingIOError:
+                raise RunDirBusy(f"{self.root} is in use by another training process") from None
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+    def check_free(self, wait: bool = False) -> None:
+        """Raise `RunDirBusy` if another process holds the lock (``wait``: until it lets go)."""
+        with self.lock(wait):
+            pass
+
+    def exists(self) -> bool:
+        return self.manifest_path.exists()
+
+    def read_manifest(self) -> RunManifest:
+        """The manifest; `RunDirError` (one line, naming the file) if missing or unreadable."""
+        path = self.manifest_path
+        try:
+            return RunManifest.load(path)
+        except FileNotFoundError:
+            raise RunDirError(f"run_dir: no manifest.json in {self.root}") from None
+        except ValidationError as error:
+            raise RunDirError(f"{path}: {format_validation_error(error)}") from None
+        except (OSError, UnicodeDecodeError) as error:
+            raise RunDirError(f"{path}: cannot be read ({error})") from None
+
+    def write_manifest(self, manifest: RunManifest) -> None:
+        write_atomic(self.manifest_path, manifest.model_dump_json(indent=2))
+
+    def write_model(self, path: Path, model: BaseModel) -> None:
+        write_atomic(path, model.model_dump_json())
+
+    def write_curriculum(self, curriculum: Curriculum) -> Path:
+        path = self.curriculum_path(curriculum.epoch)
+        write_atomic(path, curriculum.to_json())
+        return path
+
+    def read_curriculum(self, epoch: int) -> Curriculum:
+        return Curriculum.load(self.curriculum_path(epoch))
+
+    def search_state_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "search_state.json"
+
+    def read_search_state(self, epoch: int) -> dict[str, Any] | None:
+        """A method's state after ``epoch`` (None before its first epoch)."""
+        path = self.search_state_path(epoch)
+        return json.loads(path.read_text()) if path.exists() else None
+
+    def write_search_state(self, epoch: int, state: dict[str, Any]) -> None:
+        write_atomic(self.search_state_path(epoch), json.dumps(state))
+
+    @property
+    def validation_set_path(self) -> Path:
+        return self.root / "validation_set.json"
+
+    def write_test_set(self, genomes: list[Genome]) -> None:
+        write_genomes(self.test_set_path, genomes)
+
+    def read_test_set(self) -> list[Genome]:
+        return read_genomes(self.test_set_path)
+
+    def write_validation_set(self, genomes: list[Genome]) -> None:
+        write_genomes(self.validation_set_path, genomes)
+
+    def read_validation_set(self) -> list[Genome]:
+        """The validation scenarios (empty for a run without a validation set)."""
+        if not self.validation_set_path.exists():
+            return []
+        return read_genomes(self.validation_set_path)
+
+    def summary(self) -> RunSummary:
+        """The run as a `RunSummary` (what the training flow returns), from its manifest."""
+        manifest = self.read_manifest()
+        return RunSummary(
+            benchmark=manifest.config.benchmark,
+            method=manifest.config.method,
+            label=manifest.config.name,
+            seed=manifest.config.seed,
+            run_dir=str(self.root),
+            mlflow_run_id=manifest.mlflow_run_id,
+            experiment_name=manifest.experiment_name,
+            model_uri=manifest.registered_model,
+            epochs=manifest.epochs,
+            final_test=manifest.final_test,
+        )
+
+    def ga_stats_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "ga_stats.json"
+
+    def train_stats_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "train_stats.json"
+
+    def test_failures_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "test_failures.json"
+
+    def write_test_failures(self, epoch: int, indices: list[int]) -> None:
+        """Which test scenarios (indices into the test set) the epoch's policy failed."""
+        write_atomic(self.test_failures_path(epoch), json.dumps(indices))
+
+    def read_test_failures(self, epoch: int) -> list[int]:
+        path = self.test_failures_path(epoch)
+        return json.loads(path.read_text()) if path.exists() else []
+
+    def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
+        self.write_model(self.ga_stats_path(epoch), stats)
+
+    def write_train_stats(self, epoch: int, stats: TrainStats) -> None:
+        self.write_model(self.train_stats_path(epoch), stats)
+
+    def commit_evaluation(
+        self,
+        epoch: int,
+        evaluation: EvaluationResult,
+        validation: EvaluationResult | None,
+        eval_seconds: float,
+    ) -> EpochRecord:
+        """Commit ``epoch`` from its evaluation and the search and training stats on disk."""
+        ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
+        train = TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
+        manifest = self.read_manifest()
+        previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0
+        record = EpochRecord(
+            epoch=epoch,
+            ga=ga,
+            train=train,
+            evaluation=evaluation,
+            validation=validation,
+            eval_seconds=eval_seconds,
+            env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
+        )
+        self.commit_epoch(record)
+        return record
+
+    def commit_epoch(self, record: EpochRecord) -> RunManifest:
+        """Append ``record`` to the manifest, then prune the replay buffers of all but the
+        newest `KEPT_BUFFERS` committed epochs (what resume and a rollback need)."""
+        manifest = self.read_manifest()
+        if record.epoch != manifest.last_epoch + 1:
+            raise ValueError(
+                f"epoch {record.epoch} cannot follow committed epoch {manifest.last_epoch}"
+            )
+        manifest.epochs.append(record)
+        self.write_manifest(manifest)
+        for epoch in range(record.epoch + 1 - KEPT_BUFFERS):
+            for buffer in self.epoch_dir(epoch).glob(f"*{BUFFER_SUFFIX}"):
+                buffer.unlink()
+        return manifest
+
+    def has_buffers(self, epoch: int) -> bool:
+        """Whether ``epoch``'s checkpoint can be trained on (its replay buffer is kept)."""
+        return (self.epoch_dir(epoch) / f"{POLICY}{BUFFER_SUFFIX}").exists()
+
+    def reachable_epochs(self) -> list[int]:
+        """Committed epochs (0: the untrained agent) a run can continue from."""
+        committed = [0, *(r.epoch for r in self.read_manifest().epochs)]
+        return [e for e in committed if self.has_buffers(e)]
+
+    def verify_checkpoint(self, epoch: int) -> None:
+        """Load ``epoch``'s checkpoint files (policies and replay buffers) once; a file that
+        fails raises `CheckpointError` naming it and the epochs to roll back to."""
+        directory = self.epoch_dir(epoch)
+        files = sorted(directory.glob("*.zip")) + sorted(directory.glob(f"*{BUFFER_SUFFIX}"))
+        if not files:
+            self._unreadable(epoch, directory / POLICY_FILE, "it is missing")
+        for path in files:
+            try:
+                if path.suffix == ".zip":
+                    with zipfile.ZipFile(path) as archive:
+                        bad = archive.testzip()
+                    if bad is not None:
+                        raise ValueError(f"member {bad} is corrupt")
+                else:
+                    with path.open("rb") as handle:
+                        pickle.load(handle)
+            except Exception as error:
+                self._unreadable(epoch, path, f"{type(error).__name__}: {error}")
+
+    def _unreadable(self, epoch: int, path: Path, why: str) -> None:
+        earlier = [e for e in self.reachable_epochs() if e < epoch]
+        if earlier:
+            hint = f"roll back with `gcurriculum resume {self.root} --from-epoch {earlier[-1]}`"
+        else:
+            hint = "no earlier epoch keeps its replay buffer: start the run again"
+        raise CheckpointError(f"{path}: committed epoch {epoch} cannot be read ({why}); {hint}")
+
+    def rollback(self, epoch: int) -> RunManifest:
+        """Forget the epochs after ``epoch`` so that training continues from its checkpoint.
+
+        Raises `RollbackError` (naming what is possible) when ``epoch`` is not committed or its
+        replay buffer was pruned.
+        """
+        manifest = self.read_manifest()
+        committed = [0, *(r.epoch for r in manifest.epochs)]
+        reachable = self.reachable_epochs()
+        if epoch not in committed:
+            raise RollbackError(f"from_epoch: epoch {epoch} is not committed in {self.root}")
+        if epoch not in reachable:
+            raise RollbackError(
+                f"from_epoch: epoch {epoch}'s replay buffer was pruned; {self.root} can roll "
+                f"back to epoch {', '.join(map(str, reachable))} (the newest {KEPT_BUFFERS} "
+                "committed epochs keep theirs)"
+            )
+        manifest.epochs = [r for r in manifest.epochs if r.epoch <= epoch]
+        manifest.final_test = None
+        manifest.registered_model = None
+        self.write_manifest(manifest)
+        return manifest

@@ -1,0 +1,89 @@
+"""Random scenarios of a benchmark, drawn from exactly the stock distribution.
+
+A random genome is the realised tape of the benchmark reset with an empty genome: every draw
+falls back to the seed's stream and is recorded, giving one gene per scenario draw (17 for
+LunarLander). The GA's initial population, its mutations, ``base`` training and the test set
+are all made this way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+
+from gc_lib.benchmarks import make_env
+from gc_lib.genome.seeding import TEST_SEED_BASE, VALIDATION_SEED_BASE, genome_seed
+from schemas import Genome
+
+HeldOutSplit = Literal["test", "validation"]
+_SPLIT_BASE: dict[str, int] = {"test": TEST_SEED_BASE, "validation": VALIDATION_SEED_BASE}
+
+
+class ScenarioSampler:
+    """Draws random genomes of one benchmark (owns one environment to realise them)."""
+
+    def __init__(self, benchmark: str) -> None:
+        self.benchmark = benchmark
+        self._env = make_env(benchmark)
+
+    def genome(self, seed: int) -> Genome:
+        """The random scenario of ``seed``, with all its draws as genes."""
+        empty = Genome(benchmark=self.benchmark, seed=seed)  # type: ignore[arg-type]
+        self._env.reset(options={"genome": empty})
+        return self._env.recorded_genome()
+
+    def random(self, rng: np.random.Generator) -> Genome:
+        """A random scenario with a fresh seed from ``rng``."""
+        return self.genome(genome_seed(rng))
+
+    def realise(self, genome: Genome) -> Genome:
+        """The scenario ``genome`` draws at reset: one gene per draw (fallback draws included,
+        unused genes dropped). Every benchmark here draws its whole scenario at reset."""
+        self._env.reset(options={"genome": genome})
+        return self._env.recorded_genome()
+
+    @property
+    def genes_used(self) -> int:
+        """Genes of its own the last realised genome consumed (the rest came from its seed)."""
+        return self._env.tape.genes_used
+
+    def close(self) -> None:
+        self._env.close()
+
+
+def validation_scenarios(benchmark: str, run_seed: int, size: int) -> list[Genome]:
+    """Random scenarios a method may select with (FPO's J, POET's best agent).
+
+    Their seeds come from the run's own stream, below the test seeds: selecting on them never
+    looks at the test set.
+    """
+    from gc_lib.genome.seeding import stream
+
+    rng = stream(run_seed, "evaluation", 0)
+    return [Genome(benchmark=benchmark, seed=genome_seed(rng)) for _ in range(size)]  # type: ignore[arg-type]
+
+
+def held_out_scenarios(benchmark: str, size: int, split: HeldOutSplit = "test") -> list[Genome]:
+    """A fixed held-out set of a benchmark: seeds ``TEST_SEED_BASE + i`` (``split="test"``) or
+    ``VALIDATION_SEED_BASE + i`` (``"validation"``), i < size.
+
+    The same for every method and run seed, so their failure rates are directly comparable; a
+    larger test set extends a smaller one. The validation set (which selects a run's policy)
+    shares no scenario with the test set (which scores it).
+    """
+    sampler = ScenarioSampler(benchmark)
+    try:
+        return [sampler.genome(_SPLIT_BASE[split] + i) for i in range(size)]
+    finally:
+        sampler.close()
+
+
+def realise_all(benchmark: str, genomes: Sequence[Genome]) -> list[Genome]:
+    """`ScenarioSampler.realise` of each genome, with one environment."""
+    sampler = ScenarioSampler(benchmark)
+    try:
+        return [sampler.realise(g) for g in genomes]
+    finally:
+        sampler.close()

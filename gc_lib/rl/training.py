@@ -1,0 +1,179 @@
+"""One training epoch of one agent: it continues from the previous epoch's checkpoint on a
+schedule of scenarios.
+
+The agent, its optimiser states and its replay buffer carry across epochs through the
+checkpoint directories; each epoch's randomness is reseeded from ``(run seed, epoch)``, so an
+epoch trains the same whether the run was interrupted before it or not. Methods with more
+than one agent build on these pieces (`gc_lib.baselines.adversarial_training`,
+`gc_lib.baselines.poet`).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from gc_lib.benchmarks import make_env
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.genome.seeding import agent_seed
+from gc_lib.rl.agents import (
+    BUFFER_SUFFIX,
+    POLICY,
+    POLICY_FILE,
+    load_agent,
+    make_agent,
+    save_checkpoint,
+)
+from gc_lib.rl.backends import zip_identity
+from gc_lib.rl.interface import ProgressFn
+from gc_lib.rl.scenarios import ScenarioSampler
+from gc_lib.rl.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
+from schemas.config import RunConfig
+from schemas.results import TrainStats
+
+
+class _Progress(BaseCallback):
+    """Reports ``(steps done, steps total)`` of the epoch about ten times."""
+
+    def __init__(self, total: int, report: ProgressFn) -> None:
+        super().__init__()
+        self.total = total
+        self.report = report
+        self.every = max(1, total // 10)
+        self.start = 0
+
+    def _on_training_start(self) -> None:
+        self.start = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        done = self.model.num_timesteps - self.start
+        if done % self.every == 0 or done == self.total:
+            self.report(done, self.total)
+        return True
+
+
+def scheduled_env(config: RunConfig, schedule: ScenarioSchedule) -> ScheduledScenarios:
+    """The run's training environment, playing ``schedule``'s scenarios."""
+    return ScheduledScenarios(make_env(config.benchmark, **env_kwargs(config)), schedule)
+
+
+def epoch_zero_env(config: RunConfig) -> ScheduledScenarios:
+    """The environment an untrained agent is built on (its spaces; it never steps it)."""
+    schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(0))
+    return scheduled_env(config, schedule)
+
+
+def fresh_agent(
+    config: RunConfig,
+    env: gym.Env,
+    seed: int,
+    policy_kwargs: dict[str, Any] | None = None,
+    cls: type[OffPolicyAlgorithm] | None = None,
+) -> OffPolicyAlgorithm:
+    """An untrained agent of the run's configuration on ``env``."""
+    return make_agent(config.agent, DummyVecEnv([lambda: env]), seed, policy_kwargs, cls)
+
+
+def initial_checkpoint(config: RunConfig, directory: Path) -> None:
+    """The untrained agent of a run (epoch 0), with an empty replay buffer."""
+    env = epoch_zero_env(config)
+    save_checkpoint(
+        fresh_agent(config, env, agent_seed(config.seed, 0)), directory, with_buffer=True
+    )
+    env.close()
+
+
+def warm_start_source(config: RunConfig) -> Path:
+    """The checkpoint directory ``config.init_from`` names, checked before anything is written:
+    ValueError (one line, naming ``init_from``) if the directory holds no policy, or its
+    policy was trained with another backend or algorithm. (Whether the method can warm-start
+    at all is the method's to say: `gc_lib.methods.check`.)"""
+    if config.init_from is None:
+        raise ValueError("init_from: not set")
+    source = Path(config.init_from)
+    policy = source / POLICY_FILE
+    if not policy.exists():
+        raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
+    try:
+        trained = zip_identity(policy)
+    except ValueError as error:
+        raise ValueError(f"init_from: {error}") from None
+    wanted = (config.agent.backend, config.agent.algorithm)
+    if trained != wanted:
+        raise ValueError(
+            f"init_from: {policy} holds a {' '.join(trained)} policy; this run trains "
+            f"{' '.join(wanted)} (set agent.backend and agent.algorithm to match)"
+        )
+    return source
+
+
+def warm_start_checkpoint(config: RunConfig, directory: Path) -> bool:
+    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of
+    `warm_start_source`, and its replay buffer when the source kept one. Returns whether it
+    did."""
+    source = warm_start_source(config)
+    model = load_agent(config.agent, source)
+    buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
+    if buffer.exists():
+        model.load_replay_buffer(buffer)
+    save_checkpoint(model, directory, with_buffer=True)
+    return buffer.exists()
+
+
+def learn_steps(
+    model: OffPolicyAlgorithm, steps: int, seed: int, progress: ProgressFn | None
+) -> None:
+    """Continue training ``model`` for ``steps`` env steps, reseeded first (resume-safe)."""
+    model.set_random_seed(seed)
+    callback = _Progress(steps, progress) if progress is not None else None
+    model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
+
+
+def train_stats(
+    env: ScheduledScenarios, steps: int, total_steps: int, start: float, adversary_steps: int = 0
+) -> TrainStats:
+    """What an epoch's training on ``env`` did (``start``: its ``time.perf_counter()``)."""
+    return TrainStats(
+        steps=steps,
+        episodes=env.episodes,
+        failures=env.failures,
+        mean_reward=float(np.mean(env.returns)) if env.returns else None,
+        mean_genetic_distance=env.mean_genetic_distance,
+        curriculum_coverage=env.coverage,
+        random_episodes=env.random_episodes,
+        total_steps=total_steps,
+        adversary_steps=adversary_steps,
+        seconds=time.perf_counter() - start,
+    )
+
+
+def require_checkpoint(directory: Path) -> None:
+    if not (directory / POLICY_FILE).exists():
+        raise FileNotFoundError(f"no checkpoint in {directory}")
+
+
+def train_epoch(
+    config: RunConfig,
+    epoch: int,
+    schedule: ScenarioSchedule,
+    previous: Path,
+    output: Path,
+    progress: ProgressFn | None = None,
+) -> TrainStats:
+    """Train ``config.steps_per_epoch`` steps from checkpoint ``previous`` into ``output``."""
+    require_checkpoint(previous)
+    start = time.perf_counter()
+    env = scheduled_env(config, schedule)
+    vec = DummyVecEnv([lambda: env])
+    model = load_agent(config.agent, previous, vec, with_buffer=True)
+    learn_steps(model, config.steps_per_epoch, agent_seed(config.seed, epoch), progress)
+    save_checkpoint(model, output, with_buffer=True)
+    vec.close()
+    return train_stats(env, config.steps_per_epoch, int(model.num_timesteps), start)

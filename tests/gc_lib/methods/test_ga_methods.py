@@ -1,0 +1,89 @@
+"""The method table: each GA method's switches do what its name says, through
+the method objects as the pipeline calls them (a swapped switch fails here)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gc_lib.genome.seeding import stream
+from gc_lib.methods.registry import get_method
+from gc_lib.rl.interface import CurriculumRequest
+from gc_lib.rl.rollout import RolloutPool
+from gc_lib.rl.scenarios import ScenarioSampler
+from schemas.presets import build_config
+from tests.conftest import heuristic_policy
+
+POPULATION = 100
+
+
+def weak_lander(observations: np.ndarray) -> np.ndarray:
+    """gymnasium's heuristic lander at 75 % throttle: it fails ~15 % of random scenarios, so
+    the first population has a dozen failing parents and the GA breeds for all 4 iterations."""
+    return 0.75 * heuristic_policy(observations)
+
+
+@pytest.fixture(scope="module")
+def curricula() -> dict[str, tuple[object, dict[float, int]]]:
+    """Each GA method's curriculum, and which initial genome each initial gene belongs to."""
+    out = {}
+    with RolloutPool("lunar-lander", 50) as pool:
+        for method in ("gc", "gc-no-mutation", "gc-no-crossover", "random-failure", "single-run"):
+            config = build_config(
+                "lunar-lander",
+                "smoke",
+                method=method,
+                seed=1,
+                overrides={
+                    "ga.population_size": POPULATION,
+                    "ga.curriculum_size": 1000,
+                    "ga.max_iterations": 4,
+                    "ga.consumption": "generation",
+                },
+            )
+            request = CurriculumRequest(config, 1, weak_lander, pool)
+            result = get_method(method).curriculum(request)
+            sampler, rng = ScenarioSampler("lunar-lander"), stream(1, "ga", 1)
+            initial = [sampler.random(rng) for _ in range(POPULATION)]
+            owner = {gene: i for i, g in enumerate(initial) for gene in g.genes}
+            out[method] = (result, owner)
+    return out
+
+
+def _sources(genes: tuple[float, ...], owner: dict[float, int]) -> set[int]:
+    """Which initial genomes a genome's genes come from."""
+    return {owner[g] for g in genes if g in owner}
+
+
+def test_gc_crosses_parents_and_mutates(curricula) -> None:
+    result, owner = curricula["gc"]
+    assert result.stats.iterations == 4
+    genes = {g for genome in result.genomes for g in genome.genes}
+    assert genes - owner.keys()  # mutation brought genes of fresh random genomes
+    assert any(len(_sources(g.genes, owner)) >= 2 for g in result.genomes)  # crossover
+
+
+def test_no_mutation_only_recombines_the_initial_genes(curricula) -> None:
+    result, owner = curricula["gc-no-mutation"]
+    assert all(set(g.genes) <= owner.keys() for g in result.realised)
+    assert any(len(_sources(g.genes, owner)) >= 2 for g in result.genomes)
+
+
+def test_no_crossover_children_descend_from_one_initial_genome(curricula) -> None:
+    result, owner = curricula["gc-no-crossover"]
+    assert all(len(_sources(g.genes, owner)) <= 1 for g in result.realised)
+    bred = [g for g in result.genomes if set(g.genes) - owner.keys()]
+    assert bred  # mutants: genes of fresh random genomes
+
+
+def test_random_failure_curricula_share_no_gene(curricula) -> None:
+    result, _ = curricula["random-failure"]
+    genes = [gene for genome in result.realised for gene in genome.genes]
+    assert len(genes) == len(set(genes)) == 17 * len(result.genomes)
+    assert result.stats.episodes == 4 * POPULATION
+
+
+def test_single_run_keeps_one_failure(curricula) -> None:
+    result, _ = curricula["single-run"]
+    assert len(result.genomes) == 1 and result.stats.iterations == 1
+    assert result.genomes[0] == curricula["gc"][0].genomes[0]  # the same first failure

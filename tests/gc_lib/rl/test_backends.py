@@ -1,0 +1,73 @@
+"""The training backends: either one's policy file names its backend and algorithm, loads
+without being told, and a warm start refuses a policy of another backend."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from gc_lib.benchmarks import make_env
+from gc_lib.rl.agents import load_policy_file, make_agent, save_checkpoint
+from gc_lib.rl.backends import zip_identity
+from gc_lib.rl.training import warm_start_source
+from schemas.presets import build_config
+from tests.agent_state import BACKENDS, same_weights
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize(("benchmark", "algorithm"), [("lunar-lander", "sac"), ("hopper", "td3")])
+def test_a_policy_file_says_what_wrote_it_and_loads(
+    tmp_path: Path, backend: str, benchmark: str, algorithm: str
+) -> None:
+    config = build_config(benchmark, "smoke", overrides={"agent.backend": backend})
+    assert config.agent.algorithm == algorithm
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env(benchmark)]), seed=0)
+    save_checkpoint(model, tmp_path, with_buffer=False)
+    assert zip_identity(tmp_path / "policy.zip") == (backend, algorithm)
+    loaded = load_policy_file(tmp_path / "policy.zip")
+    assert same_weights(loaded, model)
+    obs = np.zeros((3, *model.observation_space.shape), dtype=np.float32)
+    assert np.array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
+
+
+def test_a_file_that_is_no_policy_is_refused_in_one_line(tmp_path: Path) -> None:
+    (tmp_path / "policy.zip").write_text("not a zip")
+    with pytest.raises(ValueError, match=r"is not a policy file saved by SB3 or SBX"):
+        zip_identity(tmp_path / "policy.zip")
+
+
+def test_a_warm_start_from_another_backend_is_refused(tmp_path: Path) -> None:
+    source = build_config("lunar-lander", "smoke", overrides={"agent.backend": "sb3"})
+    model = make_agent(source.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=0)
+    save_checkpoint(model, tmp_path, with_buffer=False)
+    warm = build_config("lunar-lander", "smoke", overrides={"init_from": str(tmp_path)})
+    assert warm.agent.backend == "sbx"
+    with pytest.raises(
+        ValueError,
+        match=r"^init_from: .*policy.zip holds a sb3 sac policy; this run trains sbx sac",
+    ):
+        warm_start_source(warm)
+    missing = warm.model_copy(update={"init_from": str(tmp_path / "nowhere")})
+    with pytest.raises(ValueError, match=r"^init_from: no policy.zip in .*nowhere$"):
+        warm_start_source(missing)
+
+
+def test_sbx_exploration_is_seeded_and_keyed_by_the_policy() -> None:
+    """Same seed, same stochastic actions; the policy's key moves on with every call."""
+    config = build_config("lunar-lander", "smoke")
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=0)
+    obs = np.zeros((4, 8), dtype=np.float32)
+    model.set_random_seed(7)
+    first = model.predict(obs, deterministic=False)[0]
+    second = model.predict(obs, deterministic=False)[0]
+    model.set_random_seed(7)
+    assert np.array_equal(model.predict(obs, deterministic=False)[0], first)
+    assert not np.array_equal(first, second)
+    assert first.shape == (4, 2) and np.all(np.abs(first) <= 1)
+    single = model.predict(obs[0], deterministic=False)[0]
+    assert single.shape == (2,)
