@@ -20,15 +20,8 @@ from gc_lib.results.run_store import RunStore
 from schemas.benchmark import slug
 from schemas.config import RunConfig
 from schemas.results import RunSummary
-from tasks.stages import (
-    evaluate_task,
-    final_test_task,
-    finalize_run,
-    generate_curriculum_task,
-    mark_failed,
-    prepare_run,
-    train_task,
-)
+from tasks.finish import final_test_task, finalize_run, mark_failed
+from tasks.stages import evaluate_task, generate_curriculum_task, prepare_run, train_task
 
 
 def default_run_dir(config: RunConfig, root: str | Path = "runs") -> str:

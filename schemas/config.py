@@ -2,6 +2,10 @@
 
 A `RunConfig` is what a Prefect flow run receives as its parameter, what the CLI builds from a
 preset plus ``--set`` overrides, and what is logged to MLflow as params (flattened with dots).
+
+Longer than this project's other modules on purpose: every section of the config (and the
+comparison built from configs) is here, each field with its description, so that one file
+reads as the whole reference (docs/config.md is generated from it).
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """Results written to disk and returned by pipeline stages: evaluation, GA and training stats,
-the per-epoch record and the run manifest that makes interrupted runs resumable."""
+the per-epoch record and the run manifest that makes interrupted runs resumable. (One module
+for all of them: they nest in each other and in the manifest file they make up.)"""
 
 from __future__ import annotations
 

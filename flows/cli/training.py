@@ -178,7 +178,7 @@ def resume(
             config = config.model_copy(update={"epochs": epochs})
         if from_epoch is not None:
             store.check_free()
-            from tasks.stages import roll_back
+            from tasks.finish import roll_back
 
             roll_back(run_dir, from_epoch)
         else:

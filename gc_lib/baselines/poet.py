@@ -1,5 +1,8 @@
 """POET: paired open-ended trailblazer (Wang, Lehman, Clune & Stanley 2019), simplified.
 
+(The whole method in one module, evolution and training of the pairs, as its paper describes
+them together; it is the longest baseline.)
+
 POET keeps a population of (environment, agent) pairs and nests training inside the
 evolution of environments:
 

@@ -42,11 +42,8 @@ def generate_curriculum(
 ) -> CurriculumResult:
     """Search for scenarios ``policy`` fails; return them as the next epoch's curriculum.
 
-    The switches and ``initial`` go to `search_failures`. ``episode_steps`` (the epoch's
-    training steps, for ``ga.consumption="sized"``) caps the curriculum at the number of
-    episodes the epoch is expected to play; with ``learnability`` the search collects
-    ``learnability_pool`` times the target and keeps the most learnable (`most_learnable`).
-    """
+    The switches and ``initial`` go to `search_failures`; ``episode_steps`` (for
+    ``ga.consumption="sized"``) and ``learnability`` to `gc_lib.ga.selection`."""
     start = time.perf_counter()
     steps_before = pool.env_steps  # the search's and the learnability probe's steps
 

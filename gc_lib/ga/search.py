@@ -45,6 +45,26 @@ class SearchOutcome:
         return sum(id(r) in self.bred for r in kept) / len(kept) if kept else 0.0
 
 
+def _bred(
+    parents: list[Genome],
+    config: GAConfig,
+    rng: np.random.Generator,
+    random_genome: Callable[[], Genome],
+    use_crossover: bool,
+    use_mutation: bool,
+) -> list[Genome]:
+    return next_population(
+        parents,
+        config.population_size,
+        rng,
+        random_genome,
+        mutation_prob=config.mutation_prob,
+        use_crossover=use_crossover,
+        use_mutation=use_mutation,
+        rule=config.parent_selection,
+    )
+
+
 def search_failures(
     pool: RolloutPool,
     policy: Policy,
@@ -100,16 +120,7 @@ def search_failures(
             break
         if breed:
             parents = [r.realised if config.breed_on == "realised" else r.genome for r in failures]
-            population = next_population(
-                parents,
-                config.population_size,
-                rng,
-                random_genome,
-                mutation_prob=config.mutation_prob,
-                use_crossover=use_crossover,
-                use_mutation=use_mutation,
-                rule=config.parent_selection,
-            )
+            population = _bred(parents, config, rng, random_genome, use_crossover, use_mutation)
             population_bred = bool(parents)  # no failures: next_population draws at random
         else:
             population = [random_genome() for _ in range(config.population_size)]

@@ -1,5 +1,8 @@
 """The run directory: where every epoch's outputs land before the next epoch starts.
 
+This module is the only owner of the layout (everything else asks it for paths), which is why
+it holds every file of a run, its lock, its commits and its rollback in one place.
+
 Layout::
 
     RUN_DIR/

@@ -79,24 +79,8 @@ def replay_genome(
         )
     obs, info = env.reset(options={"genome": genome})
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}
-    observations, actions, rewards, frames = [obs], [], [], []
-    if render_to is not None:
-        failure = None
-        hook = sys.unraisablehook
-        try:
-            frames.append(env.render())
-        except Exception as error:  # pygame / MuJoCo GL backends raise many types
-            failure = _render_failure(genome.benchmark, error)
-            # gymnasium's half-built viewer fails again in __del__ once this error is freed
-            # (leaving this block): keep that off stderr.
-            sys.unraisablehook = lambda _: None
-        if failure is not None:
-            try:
-                gc.collect()
-                env.close()
-            finally:
-                sys.unraisablehook = hook
-            raise RenderError(failure)
+    observations, actions, rewards = [obs], [], []
+    frames = [_first_frame(env, genome.benchmark)] if render_to is not None else []
     while True:
         action = np.asarray(policy(obs[None, :]))[0]
         obs, reward, terminated, truncated, info = env.step(action)
@@ -122,6 +106,25 @@ def replay_genome(
     if render_to is not None:
         write_gif(frames, render_to, fps=fps)
     return replay
+
+
+def _first_frame(env: Any, benchmark: str) -> np.ndarray:
+    """The reset frame; `RenderError` (the environment closed) if this machine cannot draw."""
+    failure = None
+    hook = sys.unraisablehook
+    try:
+        return env.render()
+    except Exception as error:  # pygame / MuJoCo GL backends raise many types
+        failure = _render_failure(benchmark, error)
+        # gymnasium's half-built viewer fails again in __del__ once this error is freed
+        # (leaving this block): keep that off stderr.
+        sys.unraisablehook = lambda _: None
+    try:
+        gc.collect()
+        env.close()
+    finally:
+        sys.unraisablehook = hook
+    raise RenderError(failure)
 
 
 def _render_failure(benchmark: str, error: Exception) -> str:

@@ -60,6 +60,21 @@ def padded_batch(observations: np.ndarray, limit: int) -> np.ndarray:
     return np.concatenate([observations, np.repeat(observations[:1], size - rows, axis=0)])
 
 
+def _ended(
+    env: Any, genome: Genome, info: dict[str, Any], reward: float, length: int
+) -> EpisodeResult:
+    """How the episode ``env`` just ended went (``info``: its last step's)."""
+    return EpisodeResult(
+        genome=genome,
+        failed=bool(info["failure"]),
+        outcome=str(info["outcome"]),
+        reward=reward,
+        length=length,
+        genes_used=env.tape.genes_used,
+        realised=env.recorded_genome(),
+    )
+
+
 class RolloutPool:
     """A fixed set of environments of one benchmark, reused across many rollouts.
 
@@ -136,15 +151,7 @@ class RolloutPool:
                 lengths[slot] += 1
                 if terminated or truncated:
                     index = job[slot]
-                    results[index] = EpisodeResult(
-                        genome=genomes[index],
-                        failed=bool(info["failure"]),
-                        outcome=str(info["outcome"]),
-                        reward=returns[slot],
-                        length=lengths[slot],
-                        genes_used=env.tape.genes_used,
-                        realised=env.recorded_genome(),
-                    )
+                    results[index] = _ended(env, genomes[index], info, returns[slot], lengths[slot])
                     self.env_steps += lengths[slot]
                     self.episodes += 1
                     done += 1

@@ -261,14 +261,14 @@ def test_mark_failed_never_hides_the_original_error(monkeypatch, caplog) -> None
     import logging
 
     from schemas.results import RunHandle
-    from tasks.stages import mark_failed
+    from tasks.finish import mark_failed
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:9")
     monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
     monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "2")
-    with caplog.at_level(logging.WARNING, logger="tasks.stages"):
+    with caplog.at_level(logging.WARNING, logger="tasks.finish"):
         mark_failed(RunHandle(run_dir="x", mlflow_run_id="0" * 32, next_epoch=1), "KILLED")
-    warnings = [r for r in caplog.records if r.name == "tasks.stages"]
+    warnings = [r for r in caplog.records if r.name == "tasks.finish"]
     assert len(warnings) == 1 and warnings[0].levelno == logging.WARNING
     assert warnings[0].getMessage().startswith(f"could not mark MLflow run {'0' * 32} KILLED: ")
 
