@@ -10,6 +10,12 @@ interleaved, so machine drift hits all of them alike; the table shows the median
 Cases: LunarLander SAC at [64, 64] (the demo's hyper-parameters) and [400, 300] (the paper's),
 Hopper TD3 at [400, 300] (the paper's); each on SB3, on SBX with one update per step, and on
 SBX with ``--fused`` updates fused every ``--fused`` steps (the same update-to-data ratio).
+For LunarLander [64, 64] two more rows take one of this project's changes back out of the
+fused SBX case: not pinned to a CPU (``GCURRICULUM_PIN_CPU=0``), and SBX's own SAC class
+(its exploration action as two dispatches and a key split, not `gc_lib.rl.sbx_agents`'), and
+SBX's CrossQ (Bhatt et al., ICLR 2024: batch renormalisation, no target networks, policy delay
+3) with [256, 256] networks for actor and critics, its other hyper-parameters SBX's defaults
+(the paper's 2048-wide critics are far slower on a CPU).
 
 Where the time goes: during the timed steps the agent's ``train`` (gradient updates), its
 ``predict`` (the exploration action) and the environment's ``step`` are timed; "other" is the
@@ -42,6 +48,10 @@ class Variant:
     label: str
     backend: str
     fused: int  # train_freq = gradient_steps
+    pinned: bool = True
+    stock_sbx: bool = False
+    crossq: bool = False
+    only: str | None = None  # the one case this variant runs on
 
 
 def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
@@ -57,7 +67,7 @@ def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
     setattr(obj, name, wrapper)
 
 
-def measure(case: str, backend: str, fused: int, steps: int) -> dict[str, float]:
+def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -> dict[str, float]:
     """One case in this process: steps/s and seconds per step by part."""
     import numpy as np
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -85,7 +95,26 @@ def measure(case: str, backend: str, fused: int, steps: int) -> dict[str, float]
     )
     schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(0))
     env = scheduled_env(config, schedule)
-    model = make_agent(config.agent, DummyVecEnv([lambda: env]), seed=0)
+    vec = DummyVecEnv([lambda: env])
+    if model_class == "crossq":
+        import sbx
+
+        model = sbx.CrossQ(
+            "MlpPolicy",
+            vec,
+            learning_starts=config.agent.learning_starts,
+            batch_size=config.agent.batch_size,
+            train_freq=fused,
+            gradient_steps=fused,
+            policy_kwargs={"net_arch": [256, 256]},
+            seed=0,
+        )
+    elif model_class == "sbx-sac":
+        import sbx
+
+        model = make_agent(config.agent, vec, seed=0, cls=sbx.SAC)
+    else:
+        model = make_agent(config.agent, vec, seed=0)
     learn_steps(model, 1000 + 4 * fused, seed=0, progress=None)  # warm-up, JIT compiled
     totals = {"train": 0.0, "predict": 0.0, "step": 0.0}
     _timed(model, "train", totals)
@@ -117,29 +146,35 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--fused", type=int, default=8, help="fused updates every N steps")
     parser.add_argument("--steps", type=int, default=0, help="timed steps (0: per case)")
-    parser.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    parser.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        case, backend, fused, steps = args.child
-        print(json.dumps(measure(case, backend, int(fused), int(steps))))
+        case, backend, fused, steps, model_class = args.child
+        print(json.dumps(measure(case, backend, int(fused), int(steps), model_class)))
         return
+    fused = f"SBX, {args.fused} fused"
     variants = [
         Variant("SB3", "sb3", 1),
         Variant("SBX", "sbx", 1),
-        Variant(f"SBX, {args.fused} fused", "sbx", args.fused),
+        Variant(fused, "sbx", args.fused),
+        Variant(f"{fused}, unpinned", "sbx", args.fused, pinned=False, only="lunar-64"),
+        Variant(f"{fused}, SBX's SAC", "sbx", args.fused, stock_sbx=True, only="lunar-64"),
+        Variant("SBX CrossQ [256, 256]", "sbx", 1, crossq=True, only="lunar-64"),
     ]
     cases = args.cases.split(",")
     results: dict[tuple[str, str], list[dict[str, float]]] = {}
     for repeat in range(args.repeats):
         for case in cases:
             for variant in variants:
+                if variant.only not in (None, case):
+                    continue
                 steps = args.steps or (2000 if case == "lunar-64" else 800)
-                if variant.backend == "sbx":
+                if variant.backend == "sbx" and not variant.crossq:
                     steps *= 2
                 row = _child(case, variant, steps)
                 results.setdefault((case, variant.label), []).append(row)
                 print(
-                    f"[{repeat + 1}/{args.repeats}] {case:<10} {variant.label:<14} "
+                    f"[{repeat + 1}/{args.repeats}] {case:<10} {variant.label:<26} "
                     f"{row['steps_per_second']:7.1f} steps/s",
                     file=sys.stderr,
                 )
@@ -150,6 +185,8 @@ def main() -> None:
     for case in cases:
         sb3 = statistics.median(r["steps_per_second"] for r in results[(case, "SB3")])
         for variant in variants:
+            if (case, variant.label) not in results:
+                continue
             rows = results[(case, variant.label)]
             rates = [r["steps_per_second"] for r in rows]
             median = statistics.median(rates)

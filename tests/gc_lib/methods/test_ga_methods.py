@@ -87,3 +87,22 @@ def test_single_run_keeps_one_failure(curricula) -> None:
     result, _ = curricula["single-run"]
     assert len(result.genomes) == 1 and result.stats.iterations == 1
     assert result.genomes[0] == curricula["gc"][0].genomes[0]  # the same first failure
+
+
+def _first_population_failures(result) -> int:
+    """How many of the curriculum came from iteration 1 (the random population)."""
+    first = result.stats.population_failure_rates[0] * POPULATION
+    return round(min(first, len(result.genomes)))
+
+
+@pytest.mark.parametrize("method", ["gc", "gc-no-mutation", "gc-no-crossover"])
+def test_the_bred_share_is_the_curriculum_found_in_bred_populations(curricula, method) -> None:
+    result, _ = curricula[method]
+    # the curriculum keeps every failure (M_train 1000): those of iterations 2-4 were bred
+    bred = len(result.genomes) - _first_population_failures(result)
+    assert bred > 0 and result.stats.bred_share == bred / len(result.genomes)
+
+
+def test_random_populations_are_never_bred(curricula) -> None:
+    assert curricula["random-failure"][0].stats.bred_share == 0.0
+    assert curricula["single-run"][0].stats.bred_share == 0.0  # the first failure, iteration 1
