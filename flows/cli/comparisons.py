@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -111,10 +110,12 @@ def compare(
 
 @app.command()
 def report(
-    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories to tabulate together.")],
+    run_dirs: Annotated[
+        list[Path] | None, typer.Argument(help="Run directories to tabulate together.")
+    ] = None,
     out_dir: Annotated[
         Path, typer.Option("--out", help="Directory for results.md and curves.png.")
-    ],
+    ] = Path("report"),
     labels: Annotated[
         str | None,
         typer.Option(
@@ -122,34 +123,86 @@ def report(
             "default: each run's method."
         ),
     ] = None,
+    spec_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--spec",
+            help="Tabulate the runs this comparison spec describes, from --records: every "
+            "record must be one of its runs, with its config; two of one row and seed, or a "
+            "run without a record, are refused (unless --partial).",
+        ),
+    ] = None,
+    records: Annotated[
+        Path | None, typer.Option(help="--spec: the folder of run records (or run dirs).")
+    ] = None,
+    partial: Annotated[
+        bool, typer.Option(help="--spec: tabulate the finished runs even if some are missing.")
+    ] = False,
+    keep: Annotated[
+        Path | None,
+        typer.Option(help="--spec: copy the pooled runs' records (manifest, tables) here."),
+    ] = None,
+    curricula: Annotated[bool, typer.Option(help="--keep: the curricula too.")] = False,
 ) -> None:
     """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
     from gc_lib.results.comparison_report import write_comparison
+    from gc_lib.results.records import RecordError, check_pooled, keep_records
+    from gc_lib.results.run_store import RunDirError
+
+    try:
+        if spec_file is not None:
+            runs, title = _spec_records(spec_file, records, partial)
+        else:
+            runs, title = _listed_runs(run_dirs or [], labels)
+        row_labels = check_pooled(runs)
+    except (RecordError, RunDirError, UsageError, ConfigError) as error:
+        raise fail(str(error)) from None
+    except ValidationError as error:
+        raise fail(f"spec: {format_validation_error(error)}") from None
+    files = write_comparison(runs, row_labels, out_dir, title, per_run_tables=True)
+    if keep is not None:
+        keep_records(runs, keep, curricula=curricula)
+    out.print(files.results_md, highlight=False)
+    written = [out_dir / "results.md", files.curves, *([files.tsne] if files.tsne else [])]
+    out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
+
+
+def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
+    """The runs given on the command line (with their labels), and the tables' title."""
     from gc_lib.results.run_store import RunDirError, RunStore
 
     names = [x.strip() for x in labels.split(",")] if labels is not None else None
     if names is not None and (len(names) != len(run_dirs) or not all(names)):
-        raise fail(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
+        raise UsageError(f"labels: {len(names)} label(s) for {len(run_dirs)} run directories")
     try:
         runs = [RunStore(d).summary() for d in run_dirs]
     except RunDirError as error:
-        raise fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
+        raise UsageError(str(error).replace("run_dir:", "run_dirs:", 1)) from None
     if names is not None:
         runs = [r.model_copy(update={"label": n}) for r, n in zip(runs, names, strict=True)]
     runs = [r for r in runs if r.epochs]
-    rows_of = Counter((r.label, r.seed) for r in runs)
-    twice = [key for key, n in rows_of.items() if n > 1]
-    if twice:
-        label, seed = twice[0]
-        raise fail(f"run_dirs: two runs of {label} with seed {seed}; name them apart with --labels")
-    if not runs:
-        raise fail("run_dirs: none of these runs has a committed epoch yet")
-    benchmarks = {r.benchmark for r in runs}
-    if len(benchmarks) > 1:
-        raise fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
-    labels = list(dict.fromkeys(r.label for r in runs))
-    title = f"{runs[0].benchmark}: {', '.join(labels)}"
-    files = write_comparison(runs, labels, out_dir, title, per_run_tables=True)
-    out.print(files.results_md, highlight=False)
-    written = [out_dir / "results.md", files.curves, *([files.tsne] if files.tsne else [])]
-    out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
+    title = (
+        f"{runs[0].benchmark}: {', '.join(dict.fromkeys(r.label for r in runs))}" if runs else ""
+    )
+    return runs, title
+
+
+def _spec_records(spec_file: Path, records: Path | None, partial: bool) -> tuple[list, str]:
+    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`)."""
+    from flows.compare import comparison_spec, run_configs
+    from gc_lib.results.records import pool_records
+
+    if records is None:
+        raise UsageError("records: --spec needs --records (the folder of run records)")
+    spec = comparison_spec(_read_spec(spec_file))
+    expected = {(c.name, c.seed): c for c in run_configs(spec)}
+    found = [d for d in sorted(records.iterdir()) if (d / "manifest.json").exists()]
+    pooled = pool_records(expected, found)
+    gaps = [f"{label} seed {seed} (no record)" for label, seed in pooled.missing]
+    gaps += [f"{label} seed {seed} (not finished)" for label, seed in pooled.unfinished]
+    if gaps and not partial:
+        raise UsageError(f"records: {len(gaps)} run(s) of the spec missing: {', '.join(gaps)}")
+    for gap in gaps:
+        err.print(f"left out: {gap}", highlight=False)
+    title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
+    return pooled.runs, title

@@ -1,0 +1,135 @@
+"""Run records pooled into a comparison's tables: a published table is rebuilt from records
+the repository keeps, and a record that does not belong is refused.
+
+A *record* is a run directory, or what is kept of one (``manifest.json``, and optionally its
+per-epoch table, curricula and test set): `RunStore` reads both alike. `pool_records` matches
+the records of a directory to the runs a comparison spec describes (`expected`: one config per
+row label and seed) and refuses, naming the record and the field, one whose config is not the
+spec's for its row, a row and seed recorded twice, or a record no row expects; a spec run
+with no record, or one whose run has not finished, is listed (and refused unless a partial
+table is asked for). `keep_records` copies the small files of finished runs into a folder of
+the repository.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gc_lib.results.reporting import epochs_markdown
+from gc_lib.results.run_store import RunDirError, RunStore
+from schemas.config import RunConfig
+from schemas.results import RunSummary
+
+RunKey = tuple[str, int]
+"""(row label, seed)."""
+
+
+class RecordError(ValueError):
+    """A record that cannot be pooled (one line, naming the record and the field)."""
+
+
+@dataclass
+class PooledRecords:
+    runs: list[RunSummary] = field(default_factory=list)
+    """Finished runs, in the spec's order."""
+    missing: list[RunKey] = field(default_factory=list)
+    """Spec runs with no record."""
+    unfinished: list[RunKey] = field(default_factory=list)
+    """Spec runs whose record has not reached its last epoch and final test."""
+
+    def complete(self) -> bool:
+        return not self.missing and not self.unfinished
+
+
+def config_difference(recorded: RunConfig, expected: RunConfig) -> str | None:
+    """The first field in which two configs differ, as ``field: 'a' (the spec: 'b')``."""
+    mine, theirs = recorded.flat_params(), expected.flat_params()
+    for key in sorted(mine.keys() | theirs.keys()):
+        if mine.get(key) != theirs.get(key):
+            return f"{key} is {mine.get(key)!r} (the spec: {theirs.get(key)!r})"
+    return None
+
+
+def _finished(summary: RunSummary, config: RunConfig) -> bool:
+    done = bool(summary.epochs) and summary.epochs[-1].epoch == config.epochs
+    return done and (summary.final_test is not None or not config.final_test_set_size)
+
+
+def pool_records(
+    expected: Mapping[RunKey, RunConfig], directories: Iterable[Path]
+) -> PooledRecords:
+    """The records among ``directories`` (each a run directory or a record) matched to the
+    expected runs; `RecordError` for a record that does not belong (see the module)."""
+    found: dict[RunKey, tuple[Path, RunSummary]] = {}
+    for directory in sorted(directories):
+        store = RunStore(directory)
+        try:
+            config = store.read_manifest().config
+        except RunDirError as error:
+            raise RecordError(f"records: {error}") from None
+        key = (config.name, config.seed)
+        if key not in expected:
+            rows = ", ".join(sorted({label for label, _ in expected}))
+            raise RecordError(
+                f"records: {directory} is {key[0]} seed {key[1]}, which the spec does not "
+                f"have (rows: {rows})"
+            )
+        if key in found:
+            raise RecordError(
+                f"records: {key[0]} seed {key[1]} is recorded twice ({found[key][0]} and "
+                f"{directory})"
+            )
+        difference = config_difference(config, expected[key])
+        if difference is not None:
+            raise RecordError(f"records: {directory}: {difference}")
+        found[key] = (directory, store.summary())
+    pooled = PooledRecords()
+    for key, config in expected.items():
+        if key not in found:
+            pooled.missing.append(key)
+        elif not _finished(found[key][1], config):
+            pooled.unfinished.append(key)
+        else:
+            pooled.runs.append(found[key][1])
+    return pooled
+
+
+def check_pooled(runs: list[RunSummary]) -> list[str]:
+    """The row labels of runs tabulated together, in order of appearance; `RecordError` for
+    a row and seed given twice, no run with a committed epoch, or runs of several
+    benchmarks."""
+    seen: set[RunKey] = set()
+    for run in runs:
+        if (run.label, run.seed) in seen:
+            raise RecordError(
+                f"run_dirs: two runs of {run.label} with seed {run.seed}; name them apart "
+                "with --labels"
+            )
+        seen.add((run.label, run.seed))
+    if not runs:
+        raise RecordError("run_dirs: none of these runs has a committed epoch yet")
+    benchmarks = {r.benchmark for r in runs}
+    if len(benchmarks) > 1:
+        raise RecordError(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
+    return list(dict.fromkeys(r.label for r in runs))
+
+
+def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = False) -> None:
+    """Copy each run's manifest, its per-epoch table (``epochs.md``) and test set, and with
+    ``curricula`` its curricula (realised scenarios), into ``target/<run dir name>/``."""
+    for run in runs:
+        store = RunStore(run.run_dir)
+        kept = RunStore(target / Path(run.run_dir).name)
+        kept.root.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(store.manifest_path, kept.manifest_path)
+        if store.test_set_path.exists():
+            shutil.copyfile(store.test_set_path, kept.test_set_path)
+        (kept.root / "epochs.md").write_text(epochs_markdown(run.epochs))
+        for record in run.epochs if curricula else ():
+            source = store.curriculum_path(record.epoch)
+            if source.exists():
+                kept.curriculum_path(record.epoch).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(source, kept.curriculum_path(record.epoch))

@@ -1,0 +1,85 @@
+"""Pooling run records into a spec's tables: a record must be one of the spec's runs with the
+spec's config; doubles, strangers and gaps are refused, naming what is wrong."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gc_lib.results.records import RecordError, keep_records, pool_records
+from gc_lib.results.run_store import RunStore
+from schemas.config import RunConfig
+from schemas.presets import build_config
+from schemas.results import FinalTest, RunManifest
+from tests.records import evaluation, record
+
+
+def _expected() -> dict[tuple[str, int], RunConfig]:
+    out = {}
+    for label, method in (("gc", "gc"), ("base", "base")):
+        for seed in (0, 1):
+            config = build_config("lunar-lander", "smoke", method=method, seed=seed)
+            out[(label, seed)] = config
+    return out
+
+
+def _write(root: Path, config: RunConfig, epochs: int | None = None, name: str = "") -> Path:
+    store = RunStore(root / (name or f"{config.name}-seed{config.seed}"))
+    store.root.mkdir(parents=True)
+    done = config.epochs if epochs is None else epochs
+    manifest = RunManifest(config=config, mlflow_run_id="r", experiment_name="e")
+    manifest.epochs = [record(e, test=0.1 * e) for e in range(1, done + 1)]
+    if done == config.epochs:
+        result = evaluation(0.2)
+        manifest.final_test = FinalTest(
+            scenarios=100, selected_epoch=done, final=result, selected=result
+        )
+    store.write_manifest(manifest)
+    return store.root
+
+
+def test_records_of_the_spec_are_pooled_in_its_order(tmp_path: Path) -> None:
+    expected = _expected()
+    dirs = [_write(tmp_path, c) for c in reversed(list(expected.values()))]
+    pooled = pool_records(expected, dirs)
+    assert pooled.complete()
+    assert [(r.label, r.seed) for r in pooled.runs] == list(expected)
+    keep_records(pooled.runs, tmp_path / "kept")
+    kept = sorted(p.name for p in (tmp_path / "kept" / "gc-seed0").iterdir())
+    assert kept == ["epochs.md", "manifest.json"]  # the record: what rebuilds the tables
+    again = pool_records(expected, sorted((tmp_path / "kept").iterdir()))
+    assert [r.epochs for r in again.runs] == [r.epochs for r in pooled.runs]
+
+
+def test_a_record_with_another_config_is_refused_naming_the_field(tmp_path: Path) -> None:
+    expected = _expected()
+    other = expected[("gc", 1)].model_copy(
+        update={"ga": expected[("gc", 1)].ga.model_copy(update={"consumption": "sized"})}
+    )
+    path = _write(tmp_path, other)
+    with pytest.raises(
+        RecordError, match=r"gc-seed1: ga.consumption is 'sized' \(the spec: 'generation'\)"
+    ):
+        pool_records(expected, [path])
+
+
+def test_doubles_and_strangers_are_refused(tmp_path: Path) -> None:
+    expected = _expected()
+    first = _write(tmp_path, expected[("gc", 0)])
+    second = _write(tmp_path, expected[("gc", 0)], name="copy-of-gc-seed0")
+    with pytest.raises(RecordError, match=r"gc seed 0 is recorded twice"):
+        pool_records(expected, [first, second])
+    stranger = _write(tmp_path, build_config("lunar-lander", "smoke", method="gc", seed=7))
+    with pytest.raises(RecordError, match=r"is gc seed 7, which the spec does not have"):
+        pool_records(expected, [stranger])
+
+
+def test_missing_and_unfinished_runs_are_listed(tmp_path: Path) -> None:
+    expected = _expected()
+    dirs = [_write(tmp_path, expected[("gc", 0)]), _write(tmp_path, expected[("base", 0)], 1)]
+    pooled = pool_records(expected, dirs)
+    assert not pooled.complete()
+    assert [(r.label, r.seed) for r in pooled.runs] == [("gc", 0)]
+    assert pooled.unfinished == [("base", 0)]
+    assert pooled.missing == [("gc", 1), ("base", 1)]
