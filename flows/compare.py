@@ -80,6 +80,8 @@ def run_configs(compare: CompareConfig) -> list[RunConfig]:
             overrides = {**compare.overrides, **row.overrides}
             if row.label != row.method:
                 overrides["label"] = row.label
+            if compare.starts:
+                overrides["init_from"] = compare.starts[seed]
             try:
                 config = configure(
                     compare.benchmark,
@@ -109,7 +111,9 @@ def tabulate(
     compare: CompareConfig, runs: list[RunSummary], directory: str, failed: list[FailedRun]
 ) -> ComparisonSummary:
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
-    files = write_comparison(runs, compare.labels(), Path(directory), title)
+    files = write_comparison(
+        runs, compare.labels(), Path(directory), title, reference=compare.reference
+    )
     run_id = tracking.log_comparison(compare, files)
     create_table_artifact(
         key=artifact_key(f"{compare.benchmark}-comparison"),

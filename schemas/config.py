@@ -317,6 +317,10 @@ class CompareConfig(_Strict):
     overrides, e.g. ``{label = "gc-generation", method = "gc", overrides =
     {"ga.consumption" = "generation"}}``. Runs are trained seed by seed (seed 0 of every row,
     then seed 1, ...), so an interrupted comparison has the most rows covered.
+
+    **Paired re-training**: with ``starts``, seed ``k`` of every row warm-starts from
+    ``starts[k]`` (``init_from``), so the rows continue the same policies with the same seeds,
+    and the tables add each row's paired differences to ``paired_with``, start by start.
     """
 
     benchmark: BenchmarkId = Field(description="Benchmark to compare on.")
@@ -329,6 +333,17 @@ class CompareConfig(_Strict):
     overrides: dict[str, Any] = Field(
         default_factory=dict, description="Dotted config overrides applied to every run."
     )
+    starts: list[Annotated[str, Field(min_length=1)]] = Field(
+        default_factory=list,
+        description="Paired re-training: seed k of every row starts from starts[k], a "
+        "checkpoint directory (policy.zip, with its optimisers and replay buffer where kept) "
+        "or a run directory (its validation-selected epoch). Empty: every run from scratch.",
+    )
+    paired_with: str | None = Field(
+        None,
+        description="With starts: the row every other row is compared with, start by start "
+        "(its label; None: the first row).",
+    )
 
     @model_validator(mode="after")
     def _rows(self) -> CompareConfig:
@@ -337,7 +352,28 @@ class CompareConfig(_Strict):
             raise ValueError("a comparison needs at least one method or variant")
         if len(set(labels)) != len(labels):
             raise ValueError(f"row labels must be distinct, got {labels}")
+        if self.starts:
+            too_many = [r.label for r in self.rows() if self.seeds_of(r) > len(self.starts)]
+            if too_many:
+                raise ValueError(
+                    f"starts: {len(self.starts)} start policies, but {too_many[0]} asks for "
+                    f"{self.seeds_of(self.rows()[labels.index(too_many[0])])} seeds"
+                )
+            if "init_from" in self.overrides or any(
+                "init_from" in r.overrides for r in self.rows()
+            ):
+                raise ValueError("starts: init_from comes from starts, not from an override")
+        if self.paired_with is not None:
+            if not self.starts:
+                raise ValueError("paired_with: only with starts (paired re-training)")
+            if self.paired_with not in labels:
+                raise ValueError(f"paired_with: no row {self.paired_with!r} (rows: {labels})")
         return self
+
+    @property
+    def reference(self) -> str | None:
+        """The row paired differences are taken against (None: not a paired design)."""
+        return (self.paired_with or self.labels()[0]) if self.starts else None
 
     def rows(self) -> list[Variant]:
         """Every row, methods first."""
@@ -389,8 +425,9 @@ class RunConfig(_Strict):
     init_from: str | None = Field(
         None,
         description="Checkpoint directory the run starts from instead of an untrained agent "
-        "(policy.zip with its optimiser state, and policy.buffer.pkl where kept): a warm "
-        "start, as `gcurriculum retrain` does from the champion.",
+        "(policy.zip with its optimiser state, and policy.buffer.pkl where kept), or a run "
+        "directory (its validation-selected epoch): a warm start, as `gcurriculum retrain` "
+        "does from the champion.",
     )
     env: EnvConfig = Field(default_factory=EnvConfig)
     agent: AgentConfig

@@ -303,3 +303,28 @@ class ComparisonSummary(_Record):
     rows: list[MethodResult]
     runs: list[RunSummary]
     failed: list[FailedRun] = Field(default_factory=list)
+
+
+class PairedDifference(_Record):
+    """A row's failure rate minus the reference row's, start policy by start policy."""
+
+    per_pair: list[float] = Field(description="Differences (fractions), in start order.")
+    mean: float
+    ci_low: float | None = Field(
+        description="95 % t-interval of the mean difference (None: a single pair)."
+    )
+    ci_high: float | None
+    wilcoxon_p: float = Field(ge=0, le=1, description="Wilcoxon signed-rank, two-sided.")
+    fewer: int = Field(ge=0, description="Pairs where the row failed less than the reference.")
+    more: int = Field(ge=0, description="Pairs where it failed more.")
+    sign_p: float = Field(ge=0, le=1, description="Sign test of fewer vs more, two-sided.")
+
+
+class PairedRow(_Record):
+    """One row of a paired re-training against the reference row, on the same test set."""
+
+    label: str
+    reference: str
+    pairs: int = Field(ge=1, description="Start policies both rows finished.")
+    final: PairedDifference = Field(description="The last epoch's policies.")
+    selected: PairedDifference = Field(description="The validation-selected policies.")

@@ -8,12 +8,14 @@ directory, so a retried task starts from the last state on disk, never from memo
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from prefect import get_run_logger, task
 from prefect.cache_policies import NO_CACHE
 
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.methods.registry import check, get_method
+from gc_lib.results.policy_source import checkpoint_dir
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from gc_lib.rl.evaluation import play, summarize
@@ -93,19 +95,20 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
     logger = get_run_logger()
     single_core()
     method = check(config)
-    if config.init_from is not None:
-        warm_start_source(config)
+    start = None if config.init_from is None else checkpoint_dir(Path(config.init_from))
+    if start is not None:
+        warm_start_source(config, start)
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
     if config.validation_set_size:
         store.write_validation_set(
             held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
         )
-    if config.init_from is not None:
-        with_buffer = warm_start_checkpoint(config, store.epoch_dir(0))
+    if start is not None:
+        with_buffer = warm_start_checkpoint(config, start, store.epoch_dir(0))
         logger.info(
             "warm start from %s (%s)",
-            config.init_from,
+            start,
             "policy, optimisers and replay buffer" if with_buffer else "policy and optimisers",
         )
     else:

@@ -150,8 +150,9 @@ def report(
     from gc_lib.results.run_store import RunDirError
 
     try:
+        reference = None
         if spec_file is not None:
-            runs, title = _spec_records(spec_file, records, partial)
+            runs, title, reference = _spec_records(spec_file, records, partial)
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
         row_labels = check_pooled(runs)
@@ -159,7 +160,9 @@ def report(
         raise fail(str(error)) from None
     except ValidationError as error:
         raise fail(f"spec: {format_validation_error(error)}") from None
-    files = write_comparison(runs, row_labels, out_dir, title, per_run_tables=True)
+    files = write_comparison(
+        runs, row_labels, out_dir, title, per_run_tables=True, reference=reference
+    )
     if keep is not None:
         keep_records(runs, keep, curricula=curricula)
     out.print(files.results_md, highlight=False)
@@ -187,7 +190,9 @@ def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
     return runs, title
 
 
-def _spec_records(spec_file: Path, records: Path | None, partial: bool) -> tuple[list, str]:
+def _spec_records(
+    spec_file: Path, records: Path | None, partial: bool
+) -> tuple[list, str, str | None]:
     """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`)."""
     from flows.compare import comparison_spec, run_configs
     from gc_lib.results.records import pool_records
@@ -205,4 +210,4 @@ def _spec_records(spec_file: Path, records: Path | None, partial: bool) -> tuple
     for gap in gaps:
         err.print(f"left out: {gap}", highlight=False)
     title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
-    return pooled.runs, title
+    return pooled.runs, title, spec.reference

@@ -7,7 +7,7 @@ both write them through `write_comparison`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from gc_lib.results.comparison import (
@@ -17,10 +17,11 @@ from gc_lib.results.comparison import (
     results_markdown,
 )
 from gc_lib.results.curriculum_map import curricula_tsne
+from gc_lib.results.paired import paired_markdown, paired_rows
 from gc_lib.results.reporting import epochs_markdown
 from gc_lib.results.run_store import RunStore
 from schemas import Genome
-from schemas.results import MethodResult, RunSummary
+from schemas.results import MethodResult, PairedRow, RunSummary
 
 TSNE_BACKGROUND = 300
 """Test scenarios drawn as the background of the tSNE map."""
@@ -35,6 +36,8 @@ class ComparisonFiles:
     """Title, both tables and the figures, as written to ``results.md``."""
     curves: Path
     tsne: Path | None
+    paired: list[PairedRow] = field(default_factory=list)
+    """Paired re-training: each row against the reference, start by start."""
 
 
 def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
@@ -54,9 +57,12 @@ def write_comparison(
     title: str,
     *,
     per_run_tables: bool = False,
+    reference: str | None = None,
 ) -> ComparisonFiles:
-    """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png."""
+    """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with a
+    ``reference`` row (paired re-training) the paired table too."""
     rows = method_results(runs, labels)
+    paired = paired_rows(runs, labels, reference) if reference is not None else []
     benchmark = runs[0].benchmark
     directory.mkdir(parents=True, exist_ok=True)
     curves = comparison_curves(runs, labels, directory / "curves.png", title)
@@ -66,7 +72,10 @@ def write_comparison(
     )
     results_md = results_markdown(rows, benchmark)
     ablation_md = ablation_markdown(rows)
-    parts = [f"# {title}\n", results_md, "## Ablation\n", ablation_md]
+    parts = [f"# {title}\n", results_md]
+    if paired:
+        parts += ["## Paired differences\n", paired_markdown(paired)]
+    parts += ["## Ablation\n", ablation_md]
     parts.append("![failure rate per training step and per environment step](curves.png)\n")
     if tsne is not None:
         parts.append("![curricula by genetic distance (tSNE), test scenarios in grey](tsne.png)\n")
@@ -77,4 +86,4 @@ def write_comparison(
             text += f"\n## {run.label}, seed {run.seed} (`{run.run_dir}`)\n\n"
             text += epochs_markdown(run.epochs)
     (directory / "results.md").write_text(text)
-    return ComparisonFiles(rows, results_md, ablation_md, tables_md, curves, tsne)
+    return ComparisonFiles(rows, results_md, ablation_md, tables_md, curves, tsne, paired)

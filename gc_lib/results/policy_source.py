@@ -41,6 +41,22 @@ class LoadedPolicy:
         return {**self.env_options, "max_episode_steps": max_episode_steps}
 
 
+def checkpoint_dir(path: Path) -> Path:
+    """The checkpoint directory ``path`` stands for: a run directory's validation-selected
+    epoch (its last without validation), else ``path`` itself. `PolicySourceError` for a run
+    directory with nothing committed or an unreadable manifest."""
+    store = RunStore(path)
+    if not store.exists():
+        return path
+    try:
+        manifest = store.read_manifest()
+    except RunDirError as error:
+        raise PolicySourceError(f"checkpoint: {error}") from None
+    if not manifest.epochs:
+        raise PolicySourceError(f"checkpoint: {path} has no committed epoch yet")
+    return store.epoch_dir(manifest.selected_epoch)
+
+
 def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPolicy:
     """The policy of a run directory (its validation-selected epoch), an epoch directory or a
     policy file; ``benchmark`` overrides the run's."""

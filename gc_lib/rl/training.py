@@ -90,14 +90,12 @@ def initial_checkpoint(config: RunConfig, directory: Path) -> None:
     env.close()
 
 
-def warm_start_source(config: RunConfig) -> Path:
-    """The checkpoint directory ``config.init_from`` names, checked before anything is written:
-    ValueError (one line, naming ``init_from``) if the directory holds no policy, or its
-    policy was trained with another backend or algorithm. (Whether the method can warm-start
-    at all is the method's to say: `gc_lib.methods.check`.)"""
-    if config.init_from is None:
-        raise ValueError("init_from: not set")
-    source = Path(config.init_from)
+def warm_start_source(config: RunConfig, source: Path) -> Path:
+    """``source``, the checkpoint directory a warm-started run starts from, checked before
+    anything is written: ValueError (one line, naming ``init_from``) if it holds no policy, or
+    its policy was trained with another backend or algorithm. (Whether the method can
+    warm-start at all is the method's to say: `gc_lib.methods.registry.check`; where a run
+    directory's checkpoint is, `gc_lib.results.policy_source.checkpoint_dir`.)"""
     policy = source / POLICY_FILE
     if not policy.exists():
         raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
@@ -114,11 +112,10 @@ def warm_start_source(config: RunConfig) -> Path:
     return source
 
 
-def warm_start_checkpoint(config: RunConfig, directory: Path) -> bool:
-    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of
-    `warm_start_source`, and its replay buffer when the source kept one. Returns whether it
-    did."""
-    source = warm_start_source(config)
+def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> bool:
+    """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of the
+    checkpoint ``source``, and its replay buffer when it kept one. Returns whether it did."""
+    warm_start_source(config, source)
     model = load_agent(config.agent, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():

@@ -51,10 +51,10 @@ def test_a_warm_start_from_another_backend_is_refused(tmp_path: Path) -> None:
         ValueError,
         match=r"^init_from: .*policy.zip holds a sb3 sac policy; this run trains sbx sac",
     ):
-        warm_start_source(warm)
+        warm_start_source(warm, tmp_path)
     missing = warm.model_copy(update={"init_from": str(tmp_path / "nowhere")})
     with pytest.raises(ValueError, match=r"^init_from: no policy.zip in .*nowhere$"):
-        warm_start_source(missing)
+        warm_start_source(missing, tmp_path / "nowhere")
 
 
 def test_sbx_exploration_is_seeded_and_keyed_by_the_policy() -> None:

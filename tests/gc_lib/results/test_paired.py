@@ -1,0 +1,76 @@
+"""Paired re-training's statistics: differences start by start, their interval and tests, and
+the spec that makes the pairs."""
+
+from __future__ import annotations
+
+import pytest
+from pydantic import ValidationError
+from scipy.stats import binomtest, ttest_1samp, wilcoxon
+
+from gc_lib.results.paired import paired_difference, paired_rows
+from schemas.config import CompareConfig
+from schemas.results import FinalTest, RunSummary
+from tests.records import evaluation, record
+
+
+def test_the_interval_and_tests_match_scipy() -> None:
+    d = [-0.05, -0.02, -0.04, 0.01, -0.03, -0.06, -0.01, -0.02, 0.0, -0.04]
+    result = paired_difference(d)
+    assert result.mean == pytest.approx(sum(d) / len(d))
+    interval = ttest_1samp(d, 0.0).confidence_interval(0.95)
+    assert (result.ci_low, result.ci_high) == pytest.approx((interval.low, interval.high))
+    assert result.wilcoxon_p == pytest.approx(wilcoxon([x for x in d if x]).pvalue)
+    assert (result.fewer, result.more) == (8, 1)
+    assert result.sign_p == pytest.approx(binomtest(8, 9, 0.5).pvalue)
+    one = paired_difference([0.1])
+    assert one.ci_high is None and one.wilcoxon_p == pytest.approx(1.0)
+    assert paired_difference([0.0, 0.0]).sign_p == 1.0
+
+
+def _run(label: str, seed: int, final: float, selected: float) -> RunSummary:
+    return RunSummary(
+        benchmark="lunar-lander",
+        method="gc" if label != "base" else "base",
+        label=label,
+        seed=seed,
+        run_dir=f"{label}-seed{seed}",
+        mlflow_run_id="r",
+        experiment_name="e",
+        model_uri=None,
+        epochs=[record(1)],
+        final_test=FinalTest(
+            scenarios=100,
+            selected_epoch=1,
+            final=evaluation(final),
+            selected=evaluation(selected),
+        ),
+    )
+
+
+def test_rows_are_paired_on_the_starts_both_finished() -> None:
+    runs = [_run("base", s, 0.2, 0.1) for s in range(3)]
+    runs += [_run("gc", s, 0.1 + 0.01 * s, 0.1) for s in (0, 2)]  # gc's start 1 missing
+    [row] = paired_rows(runs, ["base", "gc"], reference="base")
+    assert row.label == "gc" and row.reference == "base" and row.pairs == 2
+    assert row.final.per_pair == pytest.approx([-0.1, -0.08])
+    assert row.selected.per_pair == [0.0, 0.0]
+
+
+def test_a_paired_spec_starts_every_row_from_the_same_policies() -> None:
+    spec = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base", "gc"],
+        seeds=2,
+        starts=["runs/a", "runs/b"],
+        paired_with="base",
+    )
+    assert spec.reference == "base"
+    assert CompareConfig(benchmark="lunar-lander", methods=["gc"]).reference is None
+    with pytest.raises(ValidationError, match="starts: 1 start policies, but gc asks for 2 seeds"):
+        CompareConfig(benchmark="lunar-lander", methods=["gc"], seeds=2, starts=["runs/a"])
+    with pytest.raises(ValidationError, match="paired_with: no row 'rarl'"):
+        CompareConfig(benchmark="lunar-lander", methods=["gc"], starts=["a"], paired_with="rarl")
+    with pytest.raises(ValidationError, match="init_from comes from starts"):
+        CompareConfig(
+            benchmark="lunar-lander", methods=["gc"], starts=["a"], overrides={"init_from": "b"}
+        )
