@@ -1,20 +1,24 @@
-"""The re-training flow: champion and challenger, the failure archive, a promotion gate.
+"""The re-training flow: champion and challenger, the failure archive, a two-test gate.
 
-1. The champion is the ``champion`` alias of ``gcurriculum-<benchmark>-<method>``. The
-   challenger warm-starts from its checkpoint (policy and optimisers, and the replay buffer
-   where its run still keeps one) and trains ``epochs`` more epochs of the method, in a run of
-   its own (seed: the number of versions registered so far, so every re-training differs).
-2. Champion and challenger play the same scenarios: the held-out test set and the failure
-   archive as it was before this run. The gate (`gc_lib.results.promotion`) promotes the challenger
-   only when it fails significantly less (exact McNemar) without losing reward; then
-   ``champion`` moves to it and the former champion becomes ``previous-champion``.
-   Otherwise the challenger is tagged ``gate=rejected``. With no champion yet, the new
-   version becomes the champion.
-3. The challenger run's failures join the archive (a new version).
+1. The champion is the ``champion`` alias of ``gcurriculum-<benchmark>-<method>``. With none
+   yet, the best registered version on validation becomes it (recorded as a bootstrap, gated
+   against nothing); with nothing registered, the flow refuses and names the command that
+   trains one. Before anything trains, the flow states what its gate can detect
+   (`gc_lib.results.promotion.power_statement`, from the champion's recorded failure rate).
+2. The challenger warm-starts from the champion's checkpoint (policy and optimisers, and the
+   replay buffer where its run still keeps one) and trains ``epochs`` more epochs of the
+   method, in a run of its own (seed: the number of versions registered so far).
+3. The gate (`schemas.promotion`): on fresh held-out scenarios of its own seed stream (the
+   challenger's version number), the challenger must fail significantly less and keep the
+   reward margin; on the failure archive as it was before this run, it must not fail
+   significantly more. Then ``champion`` moves to it by compare-and-swap: if the champion
+   changed meanwhile (a hand ``promote``), the decision is ``stale`` and nothing moves.
+4. The challenger run's failures join the archive (a new version).
 
-The decision is on the challenger's version (tags), its MLflow run (tags ``gate_*`` and
-metrics) and in a Prefect markdown artifact. Scheduled through ``prefect.yaml`` (a process
-work pool, at most one re-training at a time) or ``gcurriculum serve --flow retrain``.
+The decision is on the challenger's version (tags, with its lineage: ``parent``, git commit,
+config hash ...), its MLflow run (tags ``gate_*``, metrics ``gate/*``), the model's champion
+history and a Prefect markdown artifact. Scheduled through ``prefect.yaml`` (a process work
+pool, at most one re-training at a time) or ``gcurriculum serve --retrain``.
 """
 
 from __future__ import annotations
@@ -22,10 +26,9 @@ from __future__ import annotations
 from datetime import datetime
 from pathlib import Path
 
-from prefect import flow, get_run_logger
+from prefect import flow
 
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.methods.registry import configure
 from gc_lib.rl.agents import POLICY_FILE
 from gc_lib.rl.backends import zip_identity
@@ -33,12 +36,19 @@ from schemas.benchmark import slug
 from schemas.naming import registered_model_name
 from schemas.promotion import RetrainConfig, RetrainResult
 from tasks import archive_store, registry
-from tasks.retrain import champion_checkpoint, gate_task, update_archive
+from tasks.retrain import (
+    champion_checkpoint,
+    champion_task,
+    gate_task,
+    power_task,
+    update_archive,
+)
 
 
 @flow(name="retrain", log_prints=False)
 def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult:
-    """Warm-start a challenger from the champion, train it, and promote it only if it is better.
+    """Warm-start a challenger from the champion, train it, and promote it only if it passes
+    the gate (`schemas.promotion`).
 
     Args:
         request: Benchmark, method, preset, epochs K, overrides, gate and archive settings.
@@ -49,9 +59,11 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
     run_dir = run_dir or str(
         Path(request.runs_root) / slug(request.benchmark) / f"retrain-{request.method}-{stamp}"
     )
-    champion_version, checkpoint = champion_checkpoint(name, str(Path(run_dir) / "champion"))
+    champion_version, bootstrapped = champion_task(request)
+    power_task(request, champion_version)
+    checkpoint = champion_checkpoint(request, champion_version, str(Path(run_dir) / "champion"))
     overrides = {**request.overrides, "epochs": request.epochs, "init_from": checkpoint}
-    if checkpoint is not None and "agent.backend" not in request.overrides:
+    if "agent.backend" not in request.overrides:
         # the challenger continues the champion's networks, so it trains on their backend
         overrides["agent.backend"] = zip_identity(Path(checkpoint) / POLICY_FILE)[0]
     config = configure(
@@ -64,27 +76,15 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
     archive = archive_store.load_archive(request.benchmark, request.archive_cap)
     summary = genetic_curriculum(config, run_dir, True)
     assert summary.model_uri is not None
-    decision = None
-    if champion_version is None:
-        registry.set_champion(name, summary.model_uri.rsplit("/", 1)[1])
-        get_run_logger().info("no champion yet: %s is the champion", summary.model_uri)
-    else:
-        test_size = config.final_test_set_size or config.test_set_size
-        decision = gate_task(
-            request,
-            champion_version,
-            summary.model_uri,
-            archive,
-            test_size,
-            env_kwargs(config),
-        )
+    decision = gate_task(request, champion_version, summary.model_uri, archive)
     archive_version = update_archive(request, run_dir)
     after = registry.alias_version(name, registry.CHAMPION)
     assert after is not None
     return RetrainResult(
         challenger=summary.model_uri,
-        champion_before=None if champion_version is None else f"models:/{name}/{champion_version}",
+        champion_before=f"models:/{name}/{champion_version}",
         champion_after=after.uri,
+        bootstrapped=bootstrapped,
         decision=decision,
         archive_version_used=archive.version,
         archive_version=archive_version,

@@ -1,11 +1,22 @@
-"""Re-training with a promotion gate: its settings, a paired evaluation of champion and
-challenger, the decision, and what a re-training did."""
+"""Re-training with a promotion gate: its settings, the paired evaluations of champion and
+challenger, what the gate can detect, the decision, and what a re-training did.
+
+The gate is two tests, both of which the challenger must pass (`gc_lib.results.promotion`):
+
+- **held-out test**: on a fresh set of scenarios (its own seed stream, never used for training,
+  validation or another gate), the challenger fails significantly less than the champion
+  (exact one-sided McNemar, ``alpha``), and its mean reward is at most ``reward_margin`` ×
+  |the champion's| below the champion's;
+- **no regression on the failure archive**: on the scenarios earlier runs failed, the challenger
+  does not fail significantly *more* than the champion (exact one-sided McNemar the other way,
+  ``archive_alpha``). The archive is hard by construction, so it can veto but never promote.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from schemas.archive import DEFAULT_ARCHIVE_CAP
 from schemas.benchmark import BenchmarkId
@@ -20,14 +31,38 @@ class GateConfig(_Model):
     """When a challenger replaces the champion."""
 
     alpha: float = Field(
-        0.05, gt=0, lt=1, description="Significance level of the one-sided exact McNemar test."
+        0.05,
+        gt=0,
+        lt=1,
+        description="Held-out test: significance level of the one-sided exact McNemar test "
+        "that the challenger fails less.",
     )
-    reward_tolerance: float = Field(
+    archive_alpha: float = Field(
+        0.05,
+        gt=0,
+        lt=1,
+        description="Failure archive: significance level of the one-sided exact McNemar test "
+        "that the challenger fails more (a regression vetoes the promotion).",
+    )
+    reward_margin: float = Field(
         0.05,
         ge=0,
-        description="The challenger's mean reward may be at most this fraction of |the "
-        "champion's| below the champion's.",
+        description="The challenger's mean reward on the held-out test may be at most this "
+        "fraction of |the champion's| below the champion's.",
     )
+    test_size: int = Field(
+        1000, ge=1, description="Fresh held-out scenarios of the gate (unless detectable_drop)."
+    )
+    detectable_drop: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="Size the held-out test to detect this drop in failure rate (e.g. 0.02: "
+        "two percentage points) with `power`, at the champion's failure rate; None: use "
+        "test_size.",
+    )
+    power: float = Field(0.8, gt=0, lt=1, description="Power the gate is sized or judged at.")
+    max_test_size: int = Field(20000, ge=1, description="The most scenarios a sized gate may play.")
 
 
 class PairedEvaluation(_Model):
@@ -50,29 +85,134 @@ class PairedEvaluation(_Model):
         return self.challenger_failures / self.scenarios
 
 
-class GateDecision(_Model):
-    promote: bool
-    p_value: float = Field(ge=0, le=1)
-    reason: str
+class GateTest(_Model):
+    """One of the gate's two tests."""
+
+    name: Literal["held-out test", "failure archive"]
     paired: PairedEvaluation
+    p_value: float = Field(ge=0, le=1)
+    alpha: float
+    passed: bool
+    reason: str
+
+
+class PowerStatement(_Model):
+    """What the held-out test can see, stated before the challenger trains."""
+
+    champion_failure_rate: float | None = Field(
+        description="The champion's failure rate the statement assumes (its recorded test)."
+    )
+    scenarios: int = Field(ge=1, description="Held-out scenarios the gate plays.")
+    alpha: float
+    power: float
+    detectable_drop: float | None = Field(
+        description="The smallest drop in failure rate detected with `power` (None: none can "
+        "be, e.g. a champion that never fails)."
+    )
+    assumption: str = (
+        "exact one-sided McNemar; the two policies' failures independent given their rates "
+        "(policies that fail on the same scenarios, the usual case, give fewer discordant "
+        "pairs and more power, so the drop is an upper bound)"
+    )
+
+    def sentence(self) -> str:
+        if self.detectable_drop is None:
+            return (
+                f"the gate's {self.scenarios} held-out scenarios can detect no drop in failure "
+                f"rate (champion's: {_pct(self.champion_failure_rate)})"
+            )
+        return (
+            f"with {self.scenarios} held-out scenarios the gate detects a drop of "
+            f"{100 * self.detectable_drop:.1f} percentage points or more from the champion's "
+            f"{_pct(self.champion_failure_rate)} with {100 * self.power:.0f} % power "
+            f"(α = {self.alpha})"
+        )
+
+
+def _pct(rate: float | None) -> str:
+    return "unknown failure rate" if rate is None else f"{100 * rate:.1f} %"
+
+
+Verdict = Literal["promoted", "rejected", "stale"]
+
+
+class GateDecision(_Model):
+    """What the gate decided, and why; ``stale`` when the champion it faced was no longer the
+    champion by the time it would have promoted (a manual move in between)."""
+
+    verdict: Verdict
+    reason: str
+    champion: str = Field(description="models:/ URI of the champion the gate faced.")
+    challenger: str = Field(description="models:/ URI of the challenger.")
+    test: GateTest
+    archive: GateTest | None = Field(description="None: the archive was empty.")
+    reward_ok: bool
+    stream: int = Field(ge=0, description="The held-out test's seed stream (the gate number).")
+    archive_version: int = Field(ge=0, description="The archive version the gate played.")
+    power: PowerStatement
     gate: GateConfig
 
-    def markdown(self, champion: str, challenger: str) -> str:
-        """The decision as a person reads it (a Prefect artifact)."""
-        p = self.paired
-        verdict = "**promoted**" if self.promote else "**rejected** (the champion stays)"
-        return (
-            f"# Challenger {challenger}: {verdict}\n\n"
-            f"The challenger {self.reason}.\n\n"
-            f"| | champion {champion} | challenger {challenger} |\n|---|---:|---:|\n"
-            f"| failure rate | {100 * p.champion_failure_rate:.2f} % "
-            f"| {100 * p.challenger_failure_rate:.2f} % |\n"
-            f"| mean reward | {p.champion_reward:.2f} | {p.challenger_reward:.2f} |\n\n"
-            f"{p.scenarios} paired scenarios; only the champion fails {p.only_champion_fails}, "
-            f"only the challenger fails {p.only_challenger_fails}; exact McNemar p = "
-            f"{self.p_value:.4g} (α = {self.gate.alpha}), reward tolerance "
-            f"{100 * self.gate.reward_tolerance:.0f} %.\n"
+    @property
+    def promote(self) -> bool:
+        return self.verdict == "promoted"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> GateDecision:
+        passes = (
+            self.test.passed and self.reward_ok and (self.archive is None or self.archive.passed)
         )
+        if self.verdict == "promoted" and not passes:
+            raise ValueError("a promoted challenger must pass both tests and the reward margin")
+        return self
+
+    def markdown(self) -> str:
+        """The decision as a person reads it (a Prefect artifact, the CLI)."""
+        verdict = {
+            "promoted": "**promoted**",
+            "rejected": "**rejected** (the champion stays)",
+            "stale": "**not promoted: stale** (the champion changed while it trained)",
+        }[self.verdict]
+        lines = [
+            f"# Challenger {self.challenger}: {verdict}\n",
+            f"{self.reason}.\n",
+            "| test | scenarios | champion fails | challenger fails | only champion "
+            "| only challenger | p | α | passed |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        ]
+        for test in (self.test, self.archive):
+            if test is None:
+                continue
+            p = test.paired
+            lines.append(
+                f"| {test.name} | {p.scenarios} | {100 * p.champion_failure_rate:.2f} % "
+                f"| {100 * p.challenger_failure_rate:.2f} % | {p.only_champion_fails} "
+                f"| {p.only_challenger_fails} | {test.p_value:.4g} | {test.alpha} "
+                f"| {'yes' if test.passed else 'no'} |"
+            )
+        p = self.test.paired
+        lines += [
+            "",
+            f"Mean reward on the held-out test: champion {p.champion_reward:.2f}, challenger "
+            f"{p.challenger_reward:.2f} (margin {100 * self.gate.reward_margin:.0f} %: "
+            f"{'kept' if self.reward_ok else 'exceeded'}). Held-out seed stream {self.stream}; "
+            f"failure archive version {self.archive_version}. Before it trained: "
+            f"{self.power.sentence()}.",
+        ]
+        return "\n".join(lines) + "\n"
+
+
+ChampionAction = Literal["bootstrap", "gate", "manual-promote", "rollback"]
+
+
+class ChampionMove(_Model):
+    """One entry of a registered model's champion history (the audit log of its alias)."""
+
+    action: ChampionAction
+    champion_before: str | None
+    champion_after: str | None = Field(description="None: the move did not happen (stale).")
+    who: str = Field(description="user@host that made the move.")
+    when: str = Field(description="ISO time of the move.")
+    reason: str = Field("", description="Why: a gate's reason, or the --reason of a hand move.")
 
 
 class RetrainConfig(_Model):
@@ -89,6 +229,9 @@ class RetrainConfig(_Model):
     )
     gate: GateConfig = Field(default_factory=GateConfig)
     archive_cap: int = Field(DEFAULT_ARCHIVE_CAP, ge=1, description="Failure archive size cap.")
+    archive_versions: int = Field(
+        20, ge=1, description="Archive versions kept in MLflow (older ones are deleted)."
+    )
     runs_root: str = Field("runs", description="Where the challenger's run directory goes.")
 
 
@@ -96,9 +239,12 @@ class RetrainResult(_Model):
     """What a re-training did."""
 
     challenger: str = Field(description="models:/ URI of the new version.")
-    champion_before: str | None = Field(description="models:/ URI of the champion it faced.")
+    champion_before: str = Field(description="models:/ URI of the champion it faced.")
     champion_after: str = Field(description="models:/ URI of the champion now.")
-    decision: GateDecision | None = Field(description="None: there was no champion yet.")
+    bootstrapped: bool = Field(
+        False, description="The champion it faced was made from the best registered version."
+    )
+    decision: GateDecision
     archive_version_used: int = Field(ge=0, description="Archive version the gate played.")
     archive_version: int = Field(ge=0, description="Archive version after adding its failures.")
     run_dir: str

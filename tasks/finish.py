@@ -76,6 +76,19 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     return final_test
 
 
+def _recorded_rates(manifest: RunManifest) -> dict[str, float]:
+    """The selected policy's validation failure rate and its test failure rate (the final
+    test's where there is one), for the registered version's tags."""
+    record = next(r for r in manifest.epochs if r.epoch == manifest.selected_epoch)
+    rates = {"test_failure_rate": record.evaluation.failure_rate}
+    if manifest.final_test is not None:
+        rates["test_failure_rate"] = manifest.final_test.selected.failure_rate
+        rates["test_scenarios"] = float(manifest.final_test.scenarios)
+    if record.validation is not None:
+        rates["validation_failure_rate"] = record.validation.failure_rate
+    return rates
+
+
 @task(name="finalize-run", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
 def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
     """Log the selected policy (pyfunc, registered), the results table and plot; close the run.
@@ -94,6 +107,7 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
             config,
             _example_observations(config, store),
             manifest.selected_epoch,
+            _recorded_rates(manifest),
         )
         store.write_manifest(manifest)
         logger.info("registered the final policy as %s", manifest.registered_model)

@@ -1,9 +1,19 @@
 """The MLflow model registry: one registered model per benchmark and method, a version per
 finished run (its validation-selected policy), and the aliases of re-training.
 
-- ``champion``: the deployed policy; ``previous-champion``: the one it replaced (rollback).
-- A version carries tags ``seed``, ``preset``, ``epoch`` (the selected epoch), ``benchmark``,
-  and after a gate ``gate`` = ``promoted`` / ``rejected`` with the p-value.
+- ``champion``: the deployed policy; ``previous-champion``: the one it replaced.
+- A version carries its **lineage** as tags: ``parent`` (the version it was warm-started from,
+  ``from scratch``, or the checkpoint it started from), ``git_commit`` (the code that trained
+  it), ``config_hash``, ``curricula`` (the artifact path of its curricula), ``seed``,
+  ``preset``, ``epoch`` (the selected epoch), ``benchmark``, ``environment``, its validation
+  and final-test failure rates; a gate adds ``gate`` (promoted / rejected / stale), its
+  p-values, its seed stream and the archive version it played.
+- Every move of ``champion`` (a gate's, a bootstrap's, a hand promote or rollback) is one run
+  of the experiment ``<model>-champion``: who, when, why, from which version to which
+  (`champion_history`). A rollback goes to the version before the current champion in that
+  history, never back and forth.
+- Alias moves are compare-and-swap (`move_champion`): under the model's lock, the champion is
+  re-read and the move made only if it is still the one the decision faced.
 
 Registration is idempotent: a finished run registers one version, however often its last
 task is retried or resumed, and the version is linked to the logged model (``model_id``).
@@ -11,11 +21,16 @@ task is retried or resumed, and the version is linked to the logged model (``mod
 
 from __future__ import annotations
 
+import getpass
+import hashlib
 import importlib.metadata
 import json
 import logging
+import socket
+import subprocess
 import tempfile
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +45,9 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import POLICY_FILE, load_policy_file
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name
-from tasks.tracking import client, tracking_uri
+from schemas.promotion import ChampionMove
+from tasks.locks import lock
+from tasks.tracking import client, experiment_id, tracking_uri
 
 POLICY_MODEL_CODE = Path(__file__).with_name("policy_model.py")
 CHAMPION = "champion"
@@ -61,10 +78,45 @@ def _existing_version(name: str, run_id: str, epoch: int) -> ModelVersion | None
     return same[0] if same else None
 
 
+def code_version() -> str:
+    """The git commit of the code that runs (``+dirty`` with uncommitted changes), or the
+    package version where the code is not a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return f"package genetic-curriculum {importlib.metadata.version('genetic-curriculum')}"
+    return commit + ("+dirty" if dirty else "")
+
+
+def config_hash(config: RunConfig) -> str:
+    """A short hash of the whole config (the same config, the same hash)."""
+    return hashlib.sha256(config.model_dump_json().encode()).hexdigest()[:16]
+
+
 def log_policy_model(
-    run_id: str, policy_zip: Path, config: RunConfig, obs_example: np.ndarray, epoch: int
+    run_id: str,
+    policy_zip: Path,
+    config: RunConfig,
+    obs_example: np.ndarray,
+    epoch: int,
+    results: dict[str, float] | None = None,
 ) -> str:
-    """Log the policy of ``epoch`` as a pyfunc model and register it (once); its models:/ URI."""
+    """Log the policy of ``epoch`` as a pyfunc model and register it (once), with its lineage
+    tags (and ``results``, e.g. its validation and test failure rates); its models:/ URI."""
     mlflow_client = client()
     name = registered_model_name(config.benchmark, config.method)
     existing = _existing_version(name, run_id, epoch)
@@ -114,6 +166,13 @@ def log_policy_model(
             "epoch": str(epoch),
             "benchmark": config.benchmark,
             "environment": json.dumps(environment, sort_keys=True),
+            "parent": "from scratch"
+            if config.init_from is None
+            else f"checkpoint {config.init_from}",
+            "git_commit": code_version(),
+            "config_hash": config_hash(config),
+            "curricula": f"runs:/{run_id}/curricula",
+            **{key: f"{value:.6g}" for key, value in (results or {}).items()},
         },
     )
     return f"models:/{name}/{version.version}"
@@ -163,6 +222,40 @@ def alias_version(name: str, alias: str) -> VersionInfo | None:
     return version_info(name, str(found.version))
 
 
+def versions(name: str) -> list[VersionInfo]:
+    """Every registered version of ``name``, oldest first (none: an empty list)."""
+    try:
+        found = client().search_model_versions(f"name = '{name}'")
+    except MlflowException:
+        return []
+    return [version_info(name, str(v.version)) for v in sorted(found, key=lambda v: int(v.version))]
+
+
+def version_tags(name: str, version: str) -> dict[str, str]:
+    return dict(client().get_model_version(name, version).tags)
+
+
+def recorded_rate(name: str, version: str, key: str) -> float | None:
+    """A failure rate the version's tags record (``validation_failure_rate`` or
+    ``test_failure_rate``), None if it has none."""
+    value = version_tags(name, version).get(key)
+    return None if value is None else float(value)
+
+
+def best_registered_version(name: str) -> VersionInfo | None:
+    """The registered version with the lowest recorded validation failure rate (ties: the
+    newest); versions without one come last. None when nothing is registered."""
+    found = versions(name)
+    if not found:
+        return None
+
+    def key(info: VersionInfo) -> tuple[float, int]:
+        rate = recorded_rate(name, info.version, "validation_failure_rate")
+        return (rate if rate is not None else 2.0, -int(info.version))
+
+    return min(found, key=key)
+
+
 def version_count(name: str) -> int:
     try:
         return len(client().search_model_versions(f"name = '{name}'"))
@@ -170,15 +263,105 @@ def version_count(name: str) -> int:
         return 0
 
 
-def set_champion(name: str, version: str) -> VersionInfo | None:
-    """Point ``champion`` at ``version``; the former champion becomes ``previous-champion``.
-    Returns the former champion (None if there was none)."""
-    former = alias_version(name, CHAMPION)
+def move_champion(name: str, version: str, expected: str | None) -> bool:
+    """Compare-and-swap of ``champion``: under the model's lock, point it at ``version`` (the
+    former champion becomes ``previous-champion``) only if it is still ``expected`` (None: no
+    champion). False, and nothing moved, if another move came first."""
+    with lock(f"{name}@{CHAMPION}"):
+        current = alias_version(name, CHAMPION)
+        if (None if current is None else current.version) != expected:
+            return False
+        mlflow_client = client()
+        if current is not None and current.version != version:
+            mlflow_client.set_registered_model_alias(name, PREVIOUS, current.version)
+        mlflow_client.set_registered_model_alias(name, CHAMPION, version)
+        return True
+
+
+def _history_experiment(name: str) -> str:
+    note = f"Every move of {name}'s champion alias: one run each (who, when, why)."
+    return experiment_id(client(), f"{name}-champion", note)
+
+
+def record_move(
+    name: str, move: ChampionMove, metrics: dict[str, float] | None = None, text: str = ""
+) -> None:
+    """Append ``move`` to the model's champion history (a run of ``<name>-champion``)."""
     mlflow_client = client()
-    if former is not None and former.version != version:
-        mlflow_client.set_registered_model_alias(name, PREVIOUS, former.version)
-    mlflow_client.set_registered_model_alias(name, CHAMPION, version)
-    return former
+    run = mlflow_client.create_run(
+        _history_experiment(name),
+        run_name=f"{move.action} {move.champion_after or 'none'}",
+        tags={f"move.{key}": str(value) for key, value in move.model_dump().items()},
+    )
+    for key, value in (metrics or {}).items():
+        mlflow_client.log_metric(run.info.run_id, key, value)
+    if text:
+        mlflow_client.log_text(run.info.run_id, text, "decision.md")
+    mlflow_client.set_terminated(run.info.run_id)
+
+
+def champion_history(name: str) -> list[ChampionMove]:
+    """Every recorded move of the champion, oldest first."""
+    mlflow_client = client()
+    found = mlflow_client.get_experiment_by_name(f"{name}-champion")
+    if found is None:
+        return []
+    runs = mlflow_client.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
+    moves = []
+    for run in runs:
+        fields = {k[5:]: v for k, v in run.data.tags.items() if k.startswith("move.")}
+        for key in ("champion_before", "champion_after"):
+            fields[key] = None if fields.get(key) in (None, "None") else fields[key]
+        moves.append(ChampionMove.model_validate(fields))
+    return moves
+
+
+def champion_stack(name: str) -> list[str]:
+    """The champions in force, oldest first: each promotion (gate, bootstrap, hand) pushes its
+    version, each rollback pops one; the last is the champion."""
+    stack: list[str] = []
+    for move in champion_history(name):
+        if move.champion_after is None:
+            continue
+        if move.action == "rollback":
+            if stack:
+                stack.pop()
+        else:
+            stack.append(move.champion_after)
+    return stack
+
+
+def rollback_target(name: str) -> str | None:
+    """The version a rollback returns to: the one before the current champion in the
+    champion history (None: there is none)."""
+    stack = champion_stack(name)
+    return stack[-2].rsplit("/", 1)[1] if len(stack) >= 2 else None
+
+
+def who() -> str:
+    """user@host, for the champion history."""
+    return f"{getpass.getuser()}@{socket.gethostname()}"
+
+
+def now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def lineage(name: str, version: str) -> list[dict[str, str]]:
+    """The version, its parent, its parent's parent ... to the first ancestor: each with its
+    lineage tags (``version`` and ``run_id`` added)."""
+    chain: list[dict[str, str]] = []
+    seen: set[str] = set()
+    current: str | None = version
+    while current is not None and current not in seen:
+        seen.add(current)
+        info = version_info(name, current)
+        tags = {"version": info.version, "run_id": info.run_id, **version_tags(name, current)}
+        chain.append(tags)
+        parent = tags.get("parent", "")
+        prefix = f"models:/{name}/"
+        current = parent[len(prefix) :] if parent.startswith(prefix) else None
+    return chain
 
 
 def tag_version(name: str, version: str, tags: dict[str, str]) -> None:
@@ -205,3 +388,20 @@ def policy_checkpoint(info: VersionInfo, scratch: Path) -> Path:
             raise RegistryError(f"version: {info.uri} holds no policy file")
         (target / POLICY_FILE).write_bytes(zips[0].read_bytes())
     return target
+
+
+def resolve(model: str) -> tuple[str, str]:
+    """``MODEL@alias`` or ``MODEL/version`` (a ``models:/`` prefix allowed) as (name, version);
+    `RegistryError` for an unknown alias or a malformed reference."""
+    reference = model.removeprefix("models:/")
+    if "@" in reference:
+        name, alias = reference.split("@", 1)
+        found = alias_version(name, alias)
+        if found is None:
+            raise RegistryError(f"model: {name!r} has no alias {alias!r}")
+        return name, found.version
+    name, _, version = reference.rpartition("/")
+    if not name or not version.isdigit():
+        raise RegistryError(f"model: {model!r} is neither MODEL@alias nor MODEL/version")
+    version_info(name, version)  # exists?
+    return name, version

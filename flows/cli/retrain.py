@@ -1,8 +1,9 @@
-"""``gcurriculum retrain | promote | rollback | archive``: re-training with a promotion gate.
+"""``gcurriculum retrain | promote | rollback | lineage | archive``: re-training with a gate.
 
 ``retrain`` runs the retrain flow once (what a scheduled run does). ``promote`` and
-``rollback`` move the ``champion`` alias by hand, after showing the same paired evaluation the
-gate would make. ``archive show | export`` let a person look at the failure archive.
+``rollback`` move the ``champion`` alias by hand (with a ``--reason``, recorded), after showing
+the evaluation the gate would make. ``lineage`` prints a version's ancestry. ``archive show |
+export | add`` let a person look at and feed the failure archive.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Annotated
 import typer
 from pydantic import ValidationError
 
-from flows.cli.support import UsageError, fail, interruptible, parse_overrides
+from flows.cli.support import UsageError, check_choice, fail, interruptible, parse_overrides
 from flows.console import out
 from gc_lib.methods.registry import configure
 from schemas.benchmark import BENCHMARK_IDS
@@ -23,16 +24,10 @@ Benchmark = Annotated[str, typer.Option(help=f"One of: {', '.join(BENCHMARK_IDS)
 Method = Annotated[str, typer.Option(help="Method whose registered model is re-trained.")]
 
 
-def _gate(alpha: float, reward_tolerance: float) -> object:
-    from schemas.promotion import GateConfig
-
-    return GateConfig(alpha=alpha, reward_tolerance=reward_tolerance)
-
-
-def _show(decision: object, champion: str, challenger: str) -> None:
+def _show(decision: object) -> None:
     from rich.markdown import Markdown
 
-    out.print(Markdown(decision.markdown(champion, challenger)))  # type: ignore[attr-defined]
+    out.print(Markdown(decision.markdown()))  # type: ignore[attr-defined]
 
 
 app = typer.Typer()
@@ -46,23 +41,41 @@ def retrain(
     method: Method = "gc",
     preset: Annotated[str, typer.Option()] = "demo",
     epochs: Annotated[int, typer.Option(help="K: epochs on top of the champion.")] = 2,
-    alpha: Annotated[float, typer.Option(help="Gate: McNemar significance level.")] = 0.05,
-    reward_tolerance: Annotated[
-        float, typer.Option(help="Gate: allowed reward loss, fraction of the champion's.")
+    alpha: Annotated[
+        float, typer.Option(help="Held-out test: McNemar significance level (fails less).")
     ] = 0.05,
+    archive_alpha: Annotated[
+        float, typer.Option(help="Failure archive: significance of a regression (fails more).")
+    ] = 0.05,
+    reward_margin: Annotated[
+        float, typer.Option(help="Allowed reward loss, fraction of the champion's reward.")
+    ] = 0.05,
+    gate_size: Annotated[
+        int, typer.Option(min=1, help="Fresh held-out scenarios the gate plays.")
+    ] = 1000,
+    detectable_drop: Annotated[
+        float | None,
+        typer.Option(help="Size the gate to detect this drop in failure rate (80 % power)."),
+    ] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="KEY=VALUE override.")] = None,
 ) -> None:
     """Re-train once: warm-start from the champion, train K epochs, gate, maybe promote."""
-    from schemas.promotion import RetrainConfig
+    from schemas.promotion import GateConfig, RetrainConfig
 
     try:
         request = RetrainConfig(
             benchmark=benchmark,  # type: ignore[arg-type]
-            method=method,  # type: ignore[arg-type]
+            method=method,
             preset=preset,
             epochs=epochs,
             overrides=parse_overrides(set_ or []),
-            gate=_gate(alpha, reward_tolerance),  # type: ignore[arg-type]
+            gate=GateConfig(
+                alpha=alpha,
+                archive_alpha=archive_alpha,
+                reward_margin=reward_margin,
+                test_size=gate_size,
+                detectable_drop=detectable_drop,
+            ),
         )
         configure(benchmark, preset, method=method, overrides=request.overrides)
     except ValidationError as error:
@@ -70,12 +83,17 @@ def retrain(
     except (ConfigError, UsageError) as error:
         raise fail(str(error)) from None
     from flows.retrain import retrain as retrain_flow
+    from tasks.retrain import NoChampion, check_retrainable
 
+    try:
+        check_retrainable(request)
+    except NoChampion as error:
+        raise fail(str(error)) from None
     with interruptible("committed epochs are kept in the challenger's run", "retrain ..."):
         result = retrain_flow(request)
-    if result.decision is not None:
-        assert result.champion_before is not None
-        _show(result.decision, result.champion_before, result.challenger)
+    _show(result.decision)
+    if result.bootstrapped:
+        out.print(f"{result.champion_before} was made the first champion (bootstrap)")
     out.print(f"champion now {result.champion_after}", highlight=False)
     out.print(
         f"failure archive version {result.archive_version} (the gate played "
@@ -84,55 +102,83 @@ def retrain(
     )
 
 
-def _move(benchmark: str, method: str, version: str | None, to_previous: bool) -> None:
+Reason = Annotated[str, typer.Option(help="Why (recorded in the champion history).")]
+
+
+def _move(benchmark: str, method: str, version: str | None, reason: str) -> None:
+    """A hand move of ``champion`` (``version`` None: a rollback), after the evaluation."""
     from schemas.naming import registered_model_name
+    from schemas.promotion import GateConfig
     from tasks import archive_store, registry
-    from tasks.promotion import evaluate_pair, paired_scenarios, record_decision
+    from tasks.promotion import evaluate_gate, manual_target, move
 
     name = registered_model_name(benchmark, method)
     try:
-        if benchmark not in BENCHMARK_IDS:
-            raise UsageError(f"benchmark: unknown benchmark {benchmark!r}")
-        champion = registry.alias_version(name, registry.CHAMPION)
-        if champion is None:
-            raise UsageError(f"champion: model {name!r} has no champion yet")
-        if to_previous:
-            target = registry.alias_version(name, registry.PREVIOUS)
-            if target is None:
-                raise UsageError(f"previous-champion: model {name!r} has none to roll back to")
-        else:
-            assert version is not None
-            target = registry.version_info(name, version)
-        if target.benchmark != benchmark:
-            raise UsageError(
-                f"version: {target.uri} was trained on {target.benchmark}, not {benchmark}"
-            )
-        if target.version == champion.version:
-            raise UsageError(f"version: {target.uri} is already the champion")
-        scenarios = paired_scenarios(benchmark, 1000, archive_store.load_archive(benchmark))
-        decision = evaluate_pair(champion, target, scenarios, _gate(0.05, 0.05))  # type: ignore[arg-type]
+        check_choice("benchmark", benchmark, BENCHMARK_IDS)
+        if not reason.strip():
+            raise UsageError("reason: say why the champion moves (--reason)")
+        champion, target = manual_target(name, benchmark, version)
+        archive = archive_store.load_archive(benchmark)
+        decision = evaluate_gate(champion, target, GateConfig(), archive)
     except (UsageError, registry.RegistryError) as error:
         raise fail(str(error)) from None
-    _show(decision, champion.uri, target.uri)
-    registry.set_champion(name, target.version)
-    record_decision(decision, champion, target)
-    out.print(f"champion now {target.uri} (previous-champion {champion.uri})", highlight=False)
+    _show(decision)
+    action = "rollback" if version is None else "manual-promote"
+    if not move(name, target, champion.version, action, reason, decision):
+        raise fail(f"champion: it moved while this ran; {champion.uri} is no longer the champion")
+    out.print(f"champion now {target.uri} (was {champion.uri})", highlight=False)
 
 
 @app.command()
 def promote(
     version: Annotated[str, typer.Argument(help="Registered version to make the champion.")],
+    reason: Reason,
     benchmark: Benchmark = "lunar-lander",
     method: Method = "gc",
 ) -> None:
-    """Make a version the champion by hand, after showing the gate's paired evaluation."""
-    _move(benchmark, method, version, to_previous=False)
+    """Make a version the champion by hand, after showing the gate's evaluation of it."""
+    _move(benchmark, method, version, reason)
 
 
 @app.command()
-def rollback(benchmark: Benchmark = "lunar-lander", method: Method = "gc") -> None:
-    """Give ``champion`` back to ``previous-champion``, after showing the evaluation."""
-    _move(benchmark, method, None, to_previous=True)
+def rollback(reason: Reason, benchmark: Benchmark = "lunar-lander", method: Method = "gc") -> None:
+    """Give ``champion`` back to the champion before it in the champion history."""
+    _move(benchmark, method, None, reason)
+
+
+@app.command()
+def lineage(
+    model: Annotated[
+        str,
+        typer.Argument(
+            help="MODEL@alias or MODEL/version, e.g. gcurriculum-lunar-lander-gc@champion."
+        ),
+    ],
+) -> None:
+    """The version's ancestry to the first ancestor: parent, run, git commit, config hash,
+    gate."""
+    from rich.table import Table
+
+    from tasks import registry
+
+    try:
+        name, version = registry.resolve(model)
+        chain = registry.lineage(name, version)
+    except registry.RegistryError as error:
+        raise fail(str(error)) from None
+    table = Table("version", "parent", "run", "git commit", "config", "gate", "stream", "archive")
+    for tags in chain:
+        table.add_row(
+            tags["version"],
+            tags.get("parent", "?"),
+            tags["run_id"][:12],
+            tags.get("git_commit", "?")[:12],
+            tags.get("config_hash", "?"),
+            tags.get("gate", tags.get("bootstrapped", "—")[:9]),
+            tags.get("gate_stream", "—"),
+            tags.get("gate_archive_version", "—"),
+        )
+    out.print(table)
 
 
 @archive_app.command("show")

@@ -4,7 +4,9 @@ Deriving each stream from a fixed key (not from a shared generator's state) make
 reproduce exactly whether the run went straight through or was resumed from a checkpoint.
 Genome seeds for training and the GA lie in ``[0, 2**62)``; test-set seeds are ``2**62 + i``
 and validation-set seeds ``2**62 + 2**61 + i``, so neither held-out set shares a seed with any
-training or GA scenario, nor with the other.
+training or GA scenario, nor with the other. The promotion gates' scenarios lie above every
+validation set (``2**62 + 2**61 + 2**60``): gate ``n`` has seeds ``GATE_SEED_BASE + n * 2**32 +
+i``, its own stream, never a training, test, validation or other gate's scenario.
 """
 
 from __future__ import annotations
@@ -36,6 +38,22 @@ TEST_SEED_BASE = SEED_SPACE
 VALIDATION_SEED_BASE = SEED_SPACE + SEED_SPACE // 2
 """Validation-set scenario ``i`` has seed ``VALIDATION_SEED_BASE + i``: above the training seeds,
 far from the test seeds (a test set would need 2**61 scenarios to reach it)."""
+
+
+GATE_SEED_BASE = VALIDATION_SEED_BASE + SEED_SPACE // 4
+"""Gate scenario ``i`` of gate stream ``n`` has seed ``GATE_SEED_BASE + n * GATE_STREAM + i``
+(validation sets stay below it: they would need 2**60 scenarios to reach it)."""
+GATE_STREAM = 2**32
+"""Scenarios per gate stream (and the gap between streams)."""
+GATE_STREAMS = (2**63 - 1 - GATE_SEED_BASE) // GATE_STREAM
+"""How many gate streams fit below the largest genome seed."""
+
+
+def gate_seed(stream_index: int, i: int) -> int:
+    """The seed of scenario ``i`` of gate stream ``stream_index``."""
+    if not 0 <= stream_index < GATE_STREAMS or not 0 <= i < GATE_STREAM:
+        raise ValueError(f"no gate scenario {i} of stream {stream_index}")
+    return GATE_SEED_BASE + stream_index * GATE_STREAM + i
 
 
 def stream(run_seed: int, purpose: Purpose, epoch: int = 0) -> np.random.Generator:

@@ -1,22 +1,36 @@
-"""The promotion gate: is a challenger policy better than the champion on the same scenarios?
+"""The promotion gate: is a challenger policy better than the champion, and not worse where it
+matters? (`schemas.promotion` states the two tests.)
 
-Both policies play the same list of scenarios (the held-out test set and the failure archive).
-The scenarios where exactly one of them fails are the discordant pairs: ``b`` the champion
-passes and the challenger fails (they count against the challenger), ``c`` the reverse. Under
+Both policies play the same scenarios. The scenarios where exactly one of them fails are the
+discordant pairs: ``b`` the champion passes and the challenger fails, ``c`` the reverse. Under
 "neither is better" each discordant pair goes either way with probability 1/2, so the exact
 McNemar test of "the challenger fails less" is the one-sided binomial test of ``c`` out of
-``b + c``. The challenger is promoted only when that p-value is below ``alpha`` AND its mean
-reward is not lower than the champion's by more than ``reward_tolerance`` × |champion reward|.
+``b + c`` (`fails_less_p`), and that of "the challenger fails more" the one of ``b``
+(`fails_more_p`).
+
+What the held-out test can detect (`mcnemar_power`, `detectable_drop`, `gate_size`) is computed
+exactly for the one-sided test at ``alpha``, assuming the two policies fail independently
+given their failure rates: correlated policies (the usual case: a challenger warm-started from
+the champion fails mostly where it did) give fewer discordant pairs for the same drop, hence
+more power, so a stated drop is an upper bound on the smallest the gate detects.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from scipy.stats import binomtest
+import numpy as np
+from scipy.stats import binom, binomtest
 
 from gc_lib.rl.rollout import EpisodeResult
-from schemas.promotion import GateConfig, GateDecision, PairedEvaluation
+from schemas.promotion import (
+    GateConfig,
+    GateDecision,
+    GateTest,
+    PairedEvaluation,
+    PowerStatement,
+    Verdict,
+)
 
 
 def paired_evaluation(
@@ -41,32 +55,171 @@ def paired_evaluation(
     )
 
 
-def mcnemar_p_value(only_challenger_fails: int, only_champion_fails: int) -> float:
-    """One-sided exact McNemar p-value of "the challenger fails less" (1.0 with no
-    discordant pair)."""
-    discordant = only_challenger_fails + only_champion_fails
+def _one_sided(successes: int, discordant: int) -> float:
     if discordant == 0:
         return 1.0
-    return float(binomtest(only_champion_fails, discordant, 0.5, alternative="greater").pvalue)
+    return float(binomtest(successes, discordant, 0.5, alternative="greater").pvalue)
 
 
-def decide(paired: PairedEvaluation, gate: GateConfig) -> GateDecision:
-    """Promote, or keep the champion, and say why."""
-    p_value = mcnemar_p_value(paired.only_challenger_fails, paired.only_champion_fails)
-    allowed = gate.reward_tolerance * abs(paired.champion_reward)
-    reward_ok = paired.challenger_reward >= paired.champion_reward - allowed
-    fails_less = p_value < gate.alpha
-    promote = fails_less and reward_ok
-    if promote:
-        reason = (
-            f"fails less (McNemar p = {p_value:.3g} < α = {gate.alpha}) and its reward is "
-            "within the tolerance"
+def fails_less_p(paired: PairedEvaluation) -> float:
+    """One-sided exact McNemar p-value of "the challenger fails less" (1.0: no discordance)."""
+    b, c = paired.only_challenger_fails, paired.only_champion_fails
+    return _one_sided(c, b + c)
+
+
+def fails_more_p(paired: PairedEvaluation) -> float:
+    """One-sided exact McNemar p-value of "the challenger fails more"."""
+    b, c = paired.only_challenger_fails, paired.only_champion_fails
+    return _one_sided(b, b + c)
+
+
+def held_out_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
+    p = fails_less_p(paired)
+    passed = p < gate.alpha
+    reason = (
+        f"fails less on the held-out test (McNemar p = {p:.3g} < α = {gate.alpha})"
+        if passed
+        else f"does not fail significantly less on the held-out test (p = {p:.3g} ≥ α = "
+        f"{gate.alpha})"
+    )
+    return GateTest(
+        name="held-out test",
+        paired=paired,
+        p_value=p,
+        alpha=gate.alpha,
+        passed=passed,
+        reason=reason,
+    )
+
+
+def archive_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
+    p = fails_more_p(paired)
+    passed = p >= gate.archive_alpha
+    reason = (
+        f"does not fail significantly more on the failure archive (p = {p:.3g} ≥ α = "
+        f"{gate.archive_alpha})"
+        if passed
+        else f"fails more on the failure archive (McNemar p = {p:.3g} < α = "
+        f"{gate.archive_alpha}): a regression"
+    )
+    return GateTest(
+        name="failure archive",
+        paired=paired,
+        p_value=p,
+        alpha=gate.archive_alpha,
+        passed=passed,
+        reason=reason,
+    )
+
+
+def decide(
+    held_out: PairedEvaluation,
+    archive: PairedEvaluation | None,
+    gate: GateConfig,
+    *,
+    champion: str,
+    challenger: str,
+    stream: int,
+    archive_version: int,
+    power: PowerStatement,
+) -> GateDecision:
+    """Promote only if the challenger passes both tests and keeps the reward margin."""
+    test = held_out_test(held_out, gate)
+    regression = archive_test(archive, gate) if archive is not None else None
+    allowed = gate.reward_margin * abs(held_out.champion_reward)
+    reward_ok = held_out.challenger_reward >= held_out.champion_reward - allowed
+    reasons = [test.reason]
+    if regression is not None:
+        reasons.append(regression.reason)
+    if not reward_ok:
+        reasons.append(
+            f"its reward {held_out.challenger_reward:.1f} is more than {allowed:.1f} below the "
+            f"champion's {held_out.champion_reward:.1f}"
         )
-    elif not fails_less:
-        reason = f"does not fail significantly less (McNemar p = {p_value:.3g} ≥ α = {gate.alpha})"
-    else:
-        reason = (
-            f"fails less (p = {p_value:.3g}) but its reward {paired.challenger_reward:.1f} is "
-            f"more than {allowed:.1f} below the champion's {paired.champion_reward:.1f}"
+    promote = test.passed and reward_ok and (regression is None or regression.passed)
+    verdict: Verdict = "promoted" if promote else "rejected"
+    return GateDecision(
+        verdict=verdict,
+        reason="The challenger " + "; ".join(reasons),
+        champion=champion,
+        challenger=challenger,
+        test=test,
+        archive=regression,
+        reward_ok=reward_ok,
+        stream=stream,
+        archive_version=archive_version,
+        power=power,
+        gate=gate,
+    )
+
+
+def mcnemar_power(
+    scenarios: int, champion_rate: float, challenger_rate: float, alpha: float
+) -> float:
+    """Probability that the one-sided exact McNemar test at ``alpha`` finds the challenger
+    failing less, with ``scenarios`` paired scenarios, the two policies failing independently
+    at these rates."""
+    only_champion = champion_rate * (1.0 - challenger_rate)
+    only_challenger = challenger_rate * (1.0 - champion_rate)
+    discordance = only_champion + only_challenger
+    if discordance <= 0:
+        return 0.0
+    share = only_champion / discordance
+    d = np.arange(scenarios + 1)
+    # smallest k with P(X >= k | d, 1/2) < alpha: the promotions among d discordant pairs
+    k = binom.isf(alpha, d, 0.5) + 1
+    k = np.where(binom.sf(k - 1, d, 0.5) >= alpha, k + 1, k)
+    detect = np.where(d > 0, binom.sf(k - 1, d, share), 0.0)
+    return float(np.sum(binom.pmf(d, scenarios, discordance) * detect))
+
+
+def detectable_drop(
+    scenarios: int, champion_rate: float, alpha: float, power: float = 0.8
+) -> float | None:
+    """The smallest drop in failure rate detected with ``power`` (None: not even a challenger
+    that never fails would be)."""
+    if champion_rate <= 0 or mcnemar_power(scenarios, champion_rate, 0.0, alpha) < power:
+        return None
+    low, high = 0.0, champion_rate
+    while high - low > 1e-4:
+        mid = (low + high) / 2
+        if mcnemar_power(scenarios, champion_rate, champion_rate - mid, alpha) >= power:
+            high = mid
+        else:
+            low = mid
+    return high
+
+
+def gate_size(champion_rate: float, drop: float, alpha: float, power: float, most: int) -> int:
+    """Scenarios the held-out test needs to detect ``drop`` with ``power`` (at most ``most``)."""
+    target = max(champion_rate - drop, 0.0)
+    if mcnemar_power(most, champion_rate, target, alpha) < power:
+        return most
+    low, high = 1, most
+    while low < high:
+        mid = (low + high) // 2
+        if mcnemar_power(mid, champion_rate, target, alpha) >= power:
+            high = mid
+        else:
+            low = mid + 1
+    return low
+
+
+def power_statement(champion_rate: float | None, gate: GateConfig) -> PowerStatement:
+    """How many scenarios the gate plays and the drop it can detect, from the champion's
+    recorded failure rate (None: unknown, the gate plays ``test_size``)."""
+    size = gate.test_size
+    if gate.detectable_drop is not None and champion_rate is not None:
+        size = gate_size(
+            champion_rate, gate.detectable_drop, gate.alpha, gate.power, gate.max_test_size
         )
-    return GateDecision(promote=promote, p_value=p_value, reason=reason, paired=paired, gate=gate)
+    drop = None
+    if champion_rate is not None:
+        drop = detectable_drop(size, champion_rate, gate.alpha, gate.power)
+    return PowerStatement(
+        champion_failure_rate=champion_rate,
+        scenarios=size,
+        alpha=gate.alpha,
+        power=gate.power,
+        detectable_drop=drop,
+    )

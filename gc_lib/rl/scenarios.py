@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from gc_lib.benchmarks import make_env
-from gc_lib.genome.seeding import TEST_SEED_BASE, VALIDATION_SEED_BASE, genome_seed
+from gc_lib.genome.seeding import TEST_SEED_BASE, VALIDATION_SEED_BASE, gate_seed, genome_seed
 from schemas import Genome
 
 HeldOutSplit = Literal["test", "validation"]
@@ -76,6 +76,17 @@ def held_out_scenarios(benchmark: str, size: int, split: HeldOutSplit = "test") 
     sampler = ScenarioSampler(benchmark)
     try:
         return [sampler.genome(_SPLIT_BASE[split] + i) for i in range(size)]
+    finally:
+        sampler.close()
+
+
+def gate_scenarios(benchmark: str, stream_index: int, size: int) -> list[Genome]:
+    """The scenarios of promotion gate stream ``stream_index`` (`gc_lib.genome.seeding`): a
+    fresh held-out set for every gate, shared with no training, test, validation or other
+    gate's scenario."""
+    sampler = ScenarioSampler(benchmark)
+    try:
+        return [sampler.genome(gate_seed(stream_index, i)) for i in range(size)]
     finally:
         sampler.close()
 

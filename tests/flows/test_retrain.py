@@ -20,12 +20,13 @@ from flows.retrain import retrain
 from gc_lib.benchmarks import make_env
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent, make_agent, save_checkpoint
-from gc_lib.rl.scenarios import held_out_scenarios
+from gc_lib.rl.scenarios import gate_scenarios, held_out_scenarios
 from schemas.archive import ArchiveEntry, FailureArchive
 from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig
 from tasks import archive_store, registry, tracking
-from tasks.promotion import evaluate_pair, record_decision
+from tasks.promotion import evaluate_gate, manual_target, move, promote
+from tasks.retrain import NoChampion
 from tests.agent_state import BACKENDS, optimiser_steps, same_weights
 
 
@@ -53,38 +54,135 @@ def test_warm_start_continues_steps_optimiser_and_buffer(mlflow_store: Path, bac
         genetic_curriculum(mismatched, str(mlflow_store / "c"), register_model=False)
 
 
-def test_retrain_makes_a_champion_then_gates_and_grows_the_archive(mlflow_store: Path) -> None:
-    request = RetrainConfig(
-        benchmark="lunar-lander", preset="smoke", epochs=1, runs_root=str(mlflow_store / "runs")
+def _retrain_request(mlflow_store: Path, **gate) -> RetrainConfig:
+    return RetrainConfig(
+        benchmark="lunar-lander",
+        preset="smoke",
+        epochs=1,
+        runs_root=str(mlflow_store / "runs"),
+        gate=GateConfig(test_size=40, **gate),
     )
-    first = retrain(request)
+
+
+def test_retrain_refuses_without_anything_registered(mlflow_store: Path) -> None:
+    with pytest.raises(
+        NoChampion, match=r"no champion and no registered version .* gcurriculum train"
+    ):
+        retrain(_retrain_request(mlflow_store))
+    assert not (mlflow_store / "runs").exists()
+
+
+def test_retrain_bootstraps_gates_grows_the_archive_and_keeps_lineage(mlflow_store: Path) -> None:
+    """Three re-trainings after one ordinary run: the first champion is that run's version
+    (bootstrapped, recorded as such); each challenger faces the champion on fresh scenarios of
+    its own stream and the archive; a hand promotion in between makes the chain three deep."""
     name = "gcurriculum-lunar-lander-gc"
-    assert first.decision is None and first.champion_after == f"models:/{name}/1"
+    config = build_config("lunar-lander", "smoke", method="gc", overrides={"epochs": 1})
+    genetic_curriculum(config, str(mlflow_store / "first"))
+    request = _retrain_request(mlflow_store)
+    first = retrain(request)
+    assert first.bootstrapped and first.champion_before == f"models:/{name}/1"
+    assert first.challenger == f"models:/{name}/2" and first.decision.stream == 2
+    assert first.decision.power.scenarios == 40 and first.decision.test.paired.scenarios == 40
     assert (first.archive_version_used, first.archive_version) == (0, 1)
-    second = retrain(request)
-    assert (
-        second.champion_before == f"models:/{name}/1" and second.challenger == f"models:/{name}/2"
-    )
-    manifest = RunStore(second.run_dir).read_manifest()
-    assert manifest.config.seed == 1 and manifest.config.init_from is not None
+    assert first.decision.archive is None  # the archive was empty for the first gate
+    manifest = RunStore(first.run_dir).read_manifest()
+    assert manifest.config.init_from is not None
     assert manifest.epochs[0].train.total_steps == 600  # warm-started from the champion
-    decision = second.decision
-    assert decision is not None and not decision.promote  # both untrained: no discordant pair
-    assert decision.paired.scenarios > 8  # the test set and the archive of version 1
     client = MlflowClient(tracking.tracking_uri())
-    assert str(client.get_model_version_by_alias(name, "champion").version) == "1"
     version = client.get_model_version(name, "2")
-    assert version.tags["gate"] == "rejected" and version.tags["benchmark"] == "lunar-lander"
+    assert version.tags["gate"] == first.decision.verdict
+    assert version.tags["gate_stream"] == "2" and version.tags["parent"] == f"models:/{name}/1"
+    assert len(version.tags["config_hash"]) == 16 and version.tags["git_commit"]
+    assert version.tags["curricula"] == f"runs:/{version.run_id}/curricula"
     run = client.get_run(version.run_id)
-    assert run.data.tags["gate_decision"] == "rejected"
-    assert run.data.metrics["gate_p_value"] == decision.p_value == 1.0
+    assert run.data.tags["gate_decision"] == first.decision.verdict
+    assert run.data.metrics["gate/p_value"] == first.decision.test.p_value
+    # a hand promotion of the challenger, recorded with who and why
+    champion, target = manual_target(name, "lunar-lander", "2")
+    assert move(name, target, champion.version, "manual-promote", "checked by hand")
+    tags = client.get_model_version(name, "2").tags
+    assert tags["manual-promote_reason"] == "checked by hand" and tags["gate"] in (
+        "rejected",
+        "promoted",
+    )  # the gate's own tags are kept
+    second = retrain(request)
+    assert second.champion_before == f"models:/{name}/2" and not second.bootstrapped
+    assert second.decision.archive is not None and second.decision.archive_version == 1
+    assert second.decision.stream == 3  # a stream of its own
+    held_out = {g.seed for g in gate_scenarios("lunar-lander", 2, 40)}
+    assert not held_out & {g.seed for g in gate_scenarios("lunar-lander", 3, 40)}
+    champion, target = manual_target(name, "lunar-lander", "3")
+    assert move(name, target, champion.version, "manual-promote", "again")
+    third = retrain(request)
+    chain = [tags["version"] for tags in registry.lineage(name, third.challenger.rsplit("/")[-1])]
+    assert chain == ["4", "3", "2", "1"]
+    assert registry.lineage(name, "1")[0]["parent"] == "from scratch"
+    moves = registry.champion_history(name)
+    assert [m.action for m in moves[:3]] == ["bootstrap", "gate", "manual-promote"]
+    assert moves[0].reason.startswith("bootstrap: the best of 1 registered version(s)")
     archive = archive_store.load_archive("lunar-lander")
-    assert archive.version == second.archive_version == 2
-    keys = [e.key for e in archive.entries]
-    assert len(keys) == len(set(keys))  # deduplicated
-    assert {e.source for e in archive.entries} == {first.run_dir, second.run_dir}
-    again = archive_store.add_runs("lunar-lander", [second.run_dir])
-    assert again.version == 2  # nothing new: no new version
+    assert archive.version == third.archive_version == 3
+    assert len({e.key for e in archive.entries}) == len(archive.entries)  # deduplicated
+
+
+def test_a_hand_move_while_a_gate_runs_makes_its_decision_stale(mlflow_store: Path) -> None:
+    name = "gcurriculum-lunar-lander-gc"
+    for run in ("a", "b", "c"):
+        config = build_config("lunar-lander", "smoke", method="gc", overrides={"epochs": 1})
+        genetic_curriculum(config, str(mlflow_store / run))
+    v1, v2, v3 = (registry.version_info(name, v) for v in ("1", "2", "3"))
+    assert move(name, v1, None, "bootstrap", "test")
+    archive = archive_store.load_archive("lunar-lander")
+    decision = evaluate_gate(v1, v2, GateConfig(test_size=20, alpha=0.999999), archive)
+    forced = decision.model_copy(update={"verdict": "promoted"})
+    # meanwhile someone promotes version 3 by hand
+    assert move(name, v3, "1", "manual-promote", "hotfix")
+    recorded = promote(name, forced, v1.version, v2)
+    assert recorded.verdict == "stale"
+    assert registry.alias_version(name, "champion").version == "3"  # nothing moved
+    client = MlflowClient(tracking.tracking_uri())
+    assert client.get_model_version(name, "2").tags["gate"] == "stale"
+    assert registry.champion_history(name)[-1].champion_after is None
+
+
+def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
+    name = "gcurriculum-lunar-lander-gc"
+    for run in ("a", "b", "c"):
+        config = build_config("lunar-lander", "smoke", method="gc", overrides={"epochs": 1})
+        genetic_curriculum(config, str(mlflow_store / run), register_model=True)
+    v1, v2, v3 = (registry.version_info(name, v) for v in ("1", "2", "3"))
+    assert move(name, v1, None, "bootstrap", "start")
+    assert move(name, v2, "1", "manual-promote", "better")
+    assert move(name, v3, "2", "manual-promote", "better still")
+    assert registry.rollback_target(name) == "2"
+    champion, target = manual_target(name, "lunar-lander", None)
+    assert (champion.version, target.version) == ("3", "2")
+    assert move(name, target, "3", "rollback", "3 regressed in production")
+    assert registry.rollback_target(name) == "1"  # not back to 3
+    champion, target = manual_target(name, "lunar-lander", None)
+    assert move(name, target, "2", "rollback", "2 too")
+    with pytest.raises(registry.RegistryError, match="no champion before"):
+        manual_target(name, "lunar-lander", None)
+
+
+def test_a_killed_archive_save_leaves_the_previous_version_loaded(mlflow_store: Path) -> None:
+    genomes = held_out_scenarios("lunar-lander", 4)
+    entries = [ArchiveEntry(scenario=g, source="r", epoch=1, kind="test") for g in genomes]
+    first = FailureArchive(benchmark="lunar-lander").add(entries[:2])
+    archive_store.save_archive(first, note="first")
+    # a second save killed after its run and metrics, before archive.json and the tag
+    client = MlflowClient(tracking.tracking_uri())
+    experiment = client.get_experiment_by_name("gcurriculum-lunar-lander-failure-archive")
+    run = client.create_run(experiment.experiment_id, run_name="archive-v2")
+    client.log_metric(run.info.run_id, "version", 2)
+    loaded = archive_store.load_archive("lunar-lander")
+    assert loaded.version == 1 and loaded.scenarios == genomes[:2]
+    second = loaded.add(entries)
+    archive_store.save_archive(second, note="second", keep=1)
+    assert archive_store.load_archive("lunar-lander").version == 2
+    kept = client.search_runs([experiment.experiment_id], filter_string="tags.complete = 'true'")
+    assert [r.data.metrics["version"] for r in kept] == [2]  # older versions pruned
 
 
 def test_archive_dedupes_and_caps_newest_first() -> None:
@@ -106,7 +204,7 @@ def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
     with torch.no_grad():
         last.weight.zero_()
         last.bias.fill_(math.atanh(np.clip(action, -0.999, 0.999)))
-    directory = run_dir / "epochs" / "0000"
+    directory = RunStore(run_dir).epoch_dir(0)
     save_checkpoint(model, directory, with_buffer=False)
     run_id = tracking.start_run(config, run_dir)
     obs = np.zeros((2, 11), dtype=np.float32)
@@ -114,7 +212,7 @@ def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
     return run_id, uri.rsplit("/", 1)[1]
 
 
-def test_the_gate_on_registered_policies_moves_the_aliases(mlflow_store: Path) -> None:
+def test_the_gate_on_registered_policies(mlflow_store: Path) -> None:
     """Standing still keeps the payload up for 150 steps; full reverse torque drops it."""
     config = build_config("hopper", "smoke", method="gc", overrides={"agent.backend": "sb3"})
     _, falls = _constant_td3(-1.0, mlflow_store / "falls", config)
@@ -123,33 +221,33 @@ def test_the_gate_on_registered_policies_moves_the_aliases(mlflow_store: Path) -
     assert (
         registry.log_policy_model(  # idempotent: the same run and epoch, the same version
             registry.version_info(name, falls).run_id,
-            mlflow_store / "falls" / "epochs" / "0000" / "policy.zip",
+            RunStore(mlflow_store / "falls").policy_path(0),
             config,
             np.zeros((2, 11), dtype=np.float32),
             epoch=0,
         )
         == f"models:/{name}/{falls}"
     )
-    registry.set_champion(name, falls)
-    scenarios = held_out_scenarios("hopper", 20)
     champion, challenger = registry.version_info(name, falls), registry.version_info(name, stands)
-    decision = evaluate_pair(
-        champion, challenger, scenarios, GateConfig(), {"max_episode_steps": 150}
+    empty = FailureArchive(benchmark="hopper")
+    options = {"max_episode_steps": 150}
+    decision = evaluate_gate(champion, challenger, GateConfig(test_size=20), empty, 7, options)
+    assert decision.promote and decision.test.paired.only_champion_fails == 20
+    assert decision.test.paired.only_challenger_fails == 0 and decision.stream == 7
+    assert decision.test.p_value == pytest.approx(0.5**20)
+    # the fallen policy's failures as the archive: standing never regresses on them
+    archive = empty.add(
+        [
+            ArchiveEntry(scenario=g, source="x", epoch=0, kind="test")
+            for g in gate_scenarios("hopper", 7, 5)
+        ]
     )
-    assert decision.promote and decision.paired.only_champion_fails == 20
-    assert decision.paired.only_challenger_fails == 0
-    assert decision.p_value == pytest.approx(0.5**20)
-    registry.set_champion(name, stands)
-    record_decision(decision, champion, challenger)
-    client = MlflowClient(tracking.tracking_uri())
-    assert str(client.get_model_version_by_alias(name, "champion").version) == stands
-    assert str(client.get_model_version_by_alias(name, "previous-champion").version) == falls
-    assert client.get_model_version(name, stands).tags["gate"] == "promoted"
-    back = evaluate_pair(challenger, champion, scenarios, GateConfig(), {"max_episode_steps": 150})
-    assert not back.promote and back.p_value == 1.0
+    back = evaluate_gate(challenger, champion, GateConfig(test_size=20), archive, 7, options)
+    assert back.verdict == "rejected" and back.test.p_value == 1.0
+    assert back.archive is not None and not back.archive.passed  # falling: a regression
     lander = registry.VersionInfo(name, "9", "r", "lunar-lander", 0, None)
     with pytest.raises(registry.RegistryError, match="was trained on lunar-lander"):
-        evaluate_pair(lander, challenger, scenarios, GateConfig())
+        evaluate_gate(lander, challenger, GateConfig(), empty)
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -169,9 +267,13 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     [
         (["retrain", "--alpha", "1.5"], "error: alpha: Input should be less than 1"),
         (["retrain", "--alpha", "0"], "error: alpha: Input should be greater than 0"),
-        (["retrain", "--method", "magic"], "error: method: Input should be"),
-        (["rollback"], "error: champion: model 'gcurriculum-lunar-lander-gc' has no champion yet"),
-        (["promote", "3", "--benchmark", "pong"], "error: benchmark: unknown benchmark 'pong'"),
+        (["retrain", "--method", "magic"], "error: method: unknown method 'magic'"),
+        (["retrain", "--archive-alpha", "2"], "error: archive_alpha: Input should be less than 1"),
+        (["retrain"], "error: champion: gcurriculum-lunar-lander-gc has no champion and no"),
+        (["rollback", "--reason", "x"], "error: champion: model 'gcurriculum-lunar-lander-gc' has"),
+        (["promote", "3", "--reason", "x", "--benchmark", "pong"], "error: benchmark: unknown"),
+        (["promote", "3", "--reason", " "], "error: reason: say why the champion moves"),
+        (["lineage", "no-such-model@champion"], "error: model: 'no-such-model' has no alias"),
         (["archive", "export", "--out", "a.json"], "error: benchmark: the lunar-lander failure"),
     ],
 )
