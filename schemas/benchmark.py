@@ -46,6 +46,10 @@ def slug(benchmark: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", benchmark)
 
 
+CONTROLLER_BENCHMARKS: tuple[str, ...] = ("lunar-lander",)
+"""Benchmarks with a hand-written controller (LunarLander: gymnasium's heuristic lander) that
+``agent.warmup_actions="heuristic"`` can take its warm-up actions from."""
+
 EPISODE_BUDGETS: dict[str, int] = {
     "lunar-lander": 1000,
     "bipedal-walker-hardcore": 2000,

@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from schemas.benchmark import EPISODE_BUDGETS, BenchmarkId, is_builtin
+from schemas.benchmark import CONTROLLER_BENCHMARKS, EPISODE_BUDGETS, BenchmarkId, is_builtin
 
 MethodId = Annotated[str, Field(pattern=r"^[a-z][a-z0-9-]*$")]
 """A training method's id: one of `gc_lib.methods.registry.METHODS` (``gcurriculum methods``
@@ -157,6 +157,12 @@ class AgentConfig(_Strict):
     )
     action_noise_std: float = Field(
         0.1, ge=0, description="TD3 Gaussian exploration noise (fraction of the action range)."
+    )
+    warmup_actions: Literal["random", "heuristic"] = Field(
+        "random",
+        description="The actions of the first learning_starts steps: 'random' (uniform, SB3's) "
+        "or 'heuristic' (the benchmark's hand-written controller, so the replay buffer starts "
+        "with demonstrations; LunarLander only: gymnasium's heuristic lander).",
     )
 
 
@@ -437,6 +443,11 @@ class RunConfig(_Strict):
 
     @model_validator(mode="after")
     def _benchmark_budget(self) -> RunConfig:
+        if self.agent.warmup_actions == "heuristic" and self.benchmark not in CONTROLLER_BENCHMARKS:
+            raise ValueError(
+                f"agent.warmup_actions: {self.benchmark} has no hand-written controller "
+                f"(only {', '.join(CONTROLLER_BENCHMARKS)} has); use 'random'"
+            )
         if is_builtin(self.benchmark):
             if self.env.failure is not None or self.env.scenario_steps:
                 raise ValueError(

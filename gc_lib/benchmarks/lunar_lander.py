@@ -27,9 +27,25 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium.envs.box2d.lunar_lander import LunarLander
+from gymnasium.envs.box2d.lunar_lander import LunarLander, heuristic
 
 from gc_lib.benchmarks.scenario_env import ActuatorFailure, ScenarioMixin
+
+
+def heuristic_actions(observations: np.ndarray) -> np.ndarray:
+    """gymnasium's hand-written lander controller (continuous), batched: it lands about 98 % of
+    stock scenarios, fewer once an engine fails. The benchmark's demonstrator
+    (``agent.warmup_actions="heuristic"``)."""
+    return np.stack([heuristic(_Continuous, obs) for obs in observations]).astype(np.float32)
+
+
+class _Continuous:
+    """What ``heuristic`` reads of an environment: that its actions are continuous."""
+
+    continuous = True
+
+
+_Continuous.unwrapped = _Continuous  # type: ignore[attr-defined]
 
 FAILURE_STEP_RANGE = (0, 400)
 """Failure timestep is drawn in [0, 400): a stock landing takes roughly 150 to 400 steps."""

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from gc_lib.benchmarks.bipedal_walker import (
     BipedalWalkerHardcoreScenario,
@@ -99,6 +101,15 @@ def get_benchmark(benchmark: str) -> BenchmarkSpec:
     except KeyError:
         known = ", ".join(sorted(BENCHMARKS))
         raise KeyError(f"unknown benchmark {benchmark!r} (known: {known})") from None
+
+
+def controller(benchmark: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The benchmark's hand-written controller, a batch policy (``agent.warmup_actions``)."""
+    if benchmark == "lunar-lander":
+        from gc_lib.benchmarks.lunar_lander import heuristic_actions
+
+        return heuristic_actions
+    raise ValueError(f"{benchmark} has no hand-written controller")
 
 
 def episode_budget(benchmark: str, **kwargs: Any) -> int | None:

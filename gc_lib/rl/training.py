@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.benchmarks.registry import controller
 from gc_lib.genome.seeding import agent_seed
 from gc_lib.rl.agents import (
     BUFFER_SUFFIX,
@@ -33,6 +34,7 @@ from gc_lib.rl.agents import (
 )
 from gc_lib.rl.backends import zip_identity
 from gc_lib.rl.interface import ProgressFn
+from gc_lib.rl.policies import Policy
 from gc_lib.rl.scenarios import ScenarioSampler
 from gc_lib.rl.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
 from schemas.config import RunConfig
@@ -125,12 +127,41 @@ def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> b
 
 
 def learn_steps(
-    model: OffPolicyAlgorithm, steps: int, seed: int, progress: ProgressFn | None
+    model: OffPolicyAlgorithm,
+    steps: int,
+    seed: int,
+    progress: ProgressFn | None,
+    warmup: Policy | None = None,
 ) -> None:
-    """Continue training ``model`` for ``steps`` env steps, reseeded first (resume-safe)."""
+    """Continue training ``model`` for ``steps`` env steps, reseeded first (resume-safe).
+
+    ``warmup``: the batch policy whose actions replace SB3's uniform random ones for the steps
+    before ``learning_starts`` (``agent.warmup_actions="heuristic"``). It is set on the model
+    for this call only, so no checkpoint holds it.
+    """
     model.set_random_seed(seed)
     callback = _Progress(steps, progress) if progress is not None else None
-    model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
+    if warmup is None or model.num_timesteps >= model.learning_starts:
+        model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
+        return
+    stock = model._sample_action
+
+    def sample(learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> Any:
+        if model.num_timesteps >= learning_starts:
+            return stock(learning_starts, action_noise, n_envs)
+        scaled = model.policy.scale_action(np.asarray(warmup(model._last_obs)))
+        return model.policy.unscale_action(scaled), scaled
+
+    model._sample_action = sample  # type: ignore[method-assign]
+    try:
+        model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
+    finally:
+        del model._sample_action
+
+
+def warmup_policy(config: RunConfig) -> Policy | None:
+    """The controller whose actions fill the warm-up steps (None: SB3's random actions)."""
+    return controller(config.benchmark) if config.agent.warmup_actions == "heuristic" else None
 
 
 def train_stats(
@@ -170,7 +201,8 @@ def train_epoch(
     env = scheduled_env(config, schedule)
     vec = DummyVecEnv([lambda: env])
     model = load_agent(config.agent, previous, vec, with_buffer=True)
-    learn_steps(model, config.steps_per_epoch, agent_seed(config.seed, epoch), progress)
+    seed = agent_seed(config.seed, epoch)
+    learn_steps(model, config.steps_per_epoch, seed, progress, warmup_policy(config))
     save_checkpoint(model, output, with_buffer=True)
     vec.close()
     return train_stats(env, config.steps_per_epoch, int(model.num_timesteps), start)

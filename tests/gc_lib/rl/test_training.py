@@ -207,3 +207,24 @@ def test_epoch_is_reproducible_from_its_checkpoint(tmp_path, backend: str, fused
     a, b = (load_agent(config.agent, tmp_path / out) for out in ("a", "b"))
     assert same_weights(a, b)
     assert not same_weights(a, load_agent(config.agent, tmp_path / "0"))  # it did train
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_heuristic_warmup_fills_the_buffer_with_the_controllers_actions(tmp_path, backend) -> None:
+    from gc_lib.benchmarks.lunar_lander import heuristic_actions
+
+    overrides = {"steps_per_epoch": 150, "agent.backend": backend}
+    overrides |= {"agent.warmup_actions": "heuristic", "agent.learning_starts": 100}
+    config = build_config("lunar-lander", "smoke", overrides=overrides)
+    curriculum = [ScenarioSampler("lunar-lander").random(np.random.default_rng(3))]
+    initial_checkpoint(config, tmp_path / "0")
+    train_epoch(config, 1, CurriculumSchedule(curriculum), tmp_path / "0", tmp_path / "1")
+    buffer = load_agent(config.agent, tmp_path / "1", with_buffer=True).replay_buffer
+    observations, actions = buffer.observations[:150, 0], buffer.actions[:150, 0]
+    expected = heuristic_actions(observations[:100])
+    assert np.allclose(actions[:100], np.clip(expected, -1, 1), atol=1e-6)  # the warm-up
+    assert not np.allclose(
+        actions[100:150], np.clip(heuristic_actions(observations[100:150]), -1, 1)
+    )
+    with pytest.raises(ValueError, match=r"agent.warmup_actions: hopper has no hand-written"):
+        build_config("hopper", "smoke", overrides={"agent.warmup_actions": "heuristic"})
