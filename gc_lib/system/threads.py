@@ -37,7 +37,7 @@ def _lock_dir() -> Path:
     return directory
 
 
-def _machine_cpus() -> list[int]:
+def machine_cpus() -> list[int]:
     """The CPUs this process may be given: the cgroup's, else every online one (not the
     affinity it inherited, which a pinned parent narrowed to the parent's CPU)."""
     try:
@@ -80,7 +80,7 @@ def single_core() -> int | None:
     torch.set_num_threads(1)
     if os.environ.get(PIN_ENV, "1") == "0" or not hasattr(os, "sched_setaffinity"):
         return None
-    cpus = _machine_cpus()
+    cpus = machine_cpus()
     if _claim is None and len(cpus) > 1:
         _claim = _claim_cpu(cpus)
     if _claim is None:  # one CPU, or all claimed: no pin, nor the one a parent left us

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from gc_lib.system.threads import machine_cpus
+
 CLAIM = """
 import os, sys, time
 from gc_lib.system.threads import single_core
@@ -20,10 +22,13 @@ sys.stdin.readline()
 """
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two CPUs")
+MACHINE = machine_cpus()
+
+
+@pytest.mark.skipif(len(MACHINE) < 2, reason="needs two CPUs")
 def test_processes_claim_different_cpus_and_the_rest_stay_unpinned(tmp_path: Path) -> None:
     env = {**os.environ, "TMPDIR": str(tmp_path)}  # a lock directory of this test's own
-    cpus = len(os.sched_getaffinity(0))
+    cpus = len(MACHINE)
     children = [
         subprocess.Popen(
             [sys.executable, "-c", CLAIM],
@@ -40,7 +45,7 @@ def test_processes_claim_different_cpus_and_the_rest_stay_unpinned(tmp_path: Pat
         for child in children:
             child.communicate("\n", timeout=60)
     claimed = [line[0] for line in lines if line[0] != "None"]
-    assert sorted(claimed) == [str(c) for c in sorted(os.sched_getaffinity(0))][: len(claimed)]
+    assert sorted(claimed) == [str(c) for c in MACHINE][: len(claimed)]
     assert len(set(claimed)) == len(claimed) == cpus  # each CPU once
     unpinned = [line[1] for line in lines if line[0] == "None"]
     assert len(unpinned) == 1 and unpinned[0].count(",") == cpus - 1  # every CPU allowed
