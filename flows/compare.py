@@ -12,12 +12,15 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
+import ipaddress
 import os
+import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from datetime import datetime
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlparse
 
 from prefect import flow, get_client, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
@@ -59,13 +62,86 @@ def comparison_spec(
     return CompareConfig.model_validate(fields)
 
 
+ENDPOINT_KEYS = (
+    "PREFECT_API_URL",
+    "PREFECT_API_AUTH_STRING",
+    "MLFLOW_TRACKING_URI",
+    "MLFLOW_TRACKING_USERNAME",
+    "MLFLOW_TRACKING_PASSWORD",
+)
+"""What a worker of an existing cluster needs to report to the servers this process uses."""
+
+
+def endpoints() -> dict[str, str]:
+    """The Prefect and MLflow endpoints and credentials of this process, for the workers."""
+    values = {key: os.environ[key] for key in ENDPOINT_KEYS if os.environ.get(key)}
+    values["MLFLOW_TRACKING_URI"] = tracking.tracking_uri()
+    return values
+
+
+def _scheduler_host(address: str) -> str | None:
+    return urlparse(address if "://" in address else f"tcp://{address}").hostname
+
+
+def _loopback(host: str | None) -> bool:
+    if not host or host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def check_cluster(address: str | None) -> None:
-    """A Dask cluster given by address writes to MLflow from other processes: `ConfigError`
-    unless the tracking URI is a server."""
-    if address is not None and is_sqlite(tracking.tracking_uri()):
+    """An existing Dask cluster writes to the servers from its workers: `ConfigError` unless
+    the tracking URI is a server, and, for a cluster on other machines, unless neither server
+    is given by a loopback address the workers could not reach."""
+    if address is None:
+        return
+    if is_sqlite(tracking.tracking_uri()):
         raise ConfigError(
             "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
             "server, not a SQLite file"
+        )
+    if _loopback(_scheduler_host(address)):
+        return
+    for key in ("MLFLOW_TRACKING_URI", "PREFECT_API_URL"):
+        value = tracking.tracking_uri() if key == "MLFLOW_TRACKING_URI" else os.environ.get(key)
+        if value is None:
+            if key == "PREFECT_API_URL":
+                raise ConfigError(
+                    f"address: the cluster at {address} is on another machine; set "
+                    "PREFECT_API_URL to a Prefect server its workers can reach"
+                )
+            continue
+        if _loopback(urlparse(value).hostname):
+            raise ConfigError(
+                f"address: the cluster at {address} is on another machine, but {key} is "
+                f"{value}, a loopback address its workers cannot reach"
+            )
+
+
+def _sees(path: str) -> bool:
+    return Path(path).is_file()
+
+
+def check_shared_directory(address: str, directory: Path) -> None:
+    """Every worker of the cluster at ``address`` must see ``directory`` (where the runs are
+    written): `ConfigError` naming the workers that do not."""
+    from distributed import Client
+
+    marker = directory / f".cluster-probe-{secrets.token_hex(8)}"
+    marker.write_text("")
+    try:
+        with Client(address, timeout=60) as client:
+            seen = client.run(_sees, str(marker))
+    finally:
+        marker.unlink(missing_ok=True)
+    blind = sorted(worker for worker, ok in seen.items() if not ok)
+    if blind or not seen:
+        raise ConfigError(
+            f"directory: {', '.join(blind) or 'no worker'} of the cluster at {address} cannot "
+            f"see {directory.resolve()}; the runs need a filesystem all workers share"
         )
 
 
@@ -135,12 +211,15 @@ def tabulate(
 
 
 @task(name="train-run", cache_policy=NO_CACHE)
-def train_run(config: RunConfig, run_dir: str) -> RunSummary:
-    """One run of the grid, on a Dask worker process (one core: `gc_lib.system.threads`)."""
+def train_run(config: RunConfig, run_dir: str, servers: dict[str, str]) -> RunSummary:
+    """One run of the grid, on a Dask worker process (one core: `gc_lib.system.threads`),
+    reporting to ``servers`` (the submitting process's Prefect and MLflow endpoints and
+    credentials: a worker started elsewhere has none of its own)."""
     # Imported here: the flow object, pickled to a Dask worker with the module globals of its
     # caller, could not resolve its parameter types (pydantic "not fully defined").
     from flows.genetic_curriculum import genetic_curriculum
 
+    os.environ.update(servers)
     return genetic_curriculum(config, run_dir, False)
 
 
@@ -159,7 +238,8 @@ def run_grid(
     configs: list[RunConfig], run_dirs: list[str]
 ) -> tuple[dict[int, RunSummary], list[FailedRun], list[int]]:
     """Every run as a task on the flow's task runner: (finished by index, failed, busy)."""
-    futures = [train_run.submit(c, d) for c, d in zip(configs, run_dirs, strict=True)]
+    servers = endpoints()
+    futures = [train_run.submit(c, d, servers) for c, d in zip(configs, run_dirs, strict=True)]
     done: dict[int, RunSummary] = {}
     failed: list[FailedRun] = []
     busy: list[int] = []
@@ -246,7 +326,10 @@ def compare_methods(
     run_dirs = [str(run_dir_of(directory, c)) for c in configs]
     parallel = workers > 1 or address is not None
     check_cluster(address)
-    shared_api = _workers_share_this_api() if parallel and address is None else nullcontext()
+    if address is not None:
+        check_shared_directory(address, Path(directory))
+    on_this_machine = address is None or _loopback(_scheduler_host(address))
+    shared_api = _workers_share_this_api() if parallel and on_this_machine else nullcontext()
     with serving(Path(directory)) if parallel else nullcontext(), shared_api:
         if parallel:
             grid = run_grid.with_options(task_runner=dask_runner(workers, address))

@@ -1,4 +1,4 @@
-"""``gcurriculum stack up | down | status | compose | auth-config``: the server stack."""
+"""``gcurriculum stack up | down | status | init | compose | auth-config``: the server stack."""
 
 from __future__ import annotations
 
@@ -55,32 +55,45 @@ def status(directory: StackDir = Path(".stack")) -> None:
 
 
 @stack_app.command()
+def init(directory: StackDir = Path(".stack")) -> None:
+    """Generate the credentials (DIR/stack.env) and the compose env files (DIR/compose/), and
+    start nothing: what `docker compose -f docker/compose.yaml up` needs."""
+    from flows.stack import Stack, StackError
+    from flows.stack.compose import write_compose_files
+
+    try:
+        values = Stack(directory).credentials()
+    except StackError as error:
+        raise fail(str(error)) from None
+    written = write_compose_files(values, directory / "compose")
+    out.print(
+        f"wrote {directory / 'stack.env'} and {len(written)} files in {directory / 'compose'}"
+    )
+
+
+@stack_app.command()
 def compose(
     out_dir: Annotated[Path, typer.Option("--out", help="Folder to write into.")] = Path("docker"),
 ) -> None:
-    """(Re)generate docker/compose.yaml and docker/initdb.sql from the stack's description."""
+    """(Re)generate docker/compose.yaml and docker/initdb.sh from the stack's description."""
     import yaml
 
-    from flows.stack import COMPOSE_HEADER, compose_document, initdb_sql
+    from flows.stack.compose import COMPOSE_HEADER, compose_document, initdb_script
 
     text = COMPOSE_HEADER + yaml.safe_dump(compose_document(), sort_keys=False, width=100)
     (out_dir / "compose.yaml").write_text(text)
-    (out_dir / "initdb.sql").write_text(initdb_sql())
-    out.print(f"wrote {out_dir / 'compose.yaml'} and {out_dir / 'initdb.sql'}")
+    (out_dir / "initdb.sh").write_text(initdb_script())
+    (out_dir / "initdb.sh").chmod(0o755)
+    out.print(f"wrote {out_dir / 'compose.yaml'} and {out_dir / 'initdb.sh'}")
 
 
 @stack_app.command("auth-config")
-def auth_config_command(
-    out_file: Annotated[Path, typer.Option("--out")],
-    host: Annotated[str, typer.Option()] = "127.0.0.1",
-    port: Annotated[int, typer.Option()] = 5432,
-) -> None:
-    """Write MLflow's basic-auth config from POSTGRES_USER / POSTGRES_PASSWORD (containers)."""
-    from flows.stack import auth_config, auth_database_uri
+def auth_config_command(out_file: Annotated[Path, typer.Option("--out")]) -> None:
+    """Write MLflow's basic-auth config (0600) from the MLflow container's own environment."""
+    from flows.stack.compose import auth_config_from_environment
+    from flows.stack.credentials import write_private
 
-    missing = [k for k in ("POSTGRES_USER", "POSTGRES_PASSWORD") if not os.environ.get(k)]
-    if missing:
-        raise fail(f"{missing[0]}: not set")
-    values = {k: os.environ[k] for k in ("POSTGRES_USER", "POSTGRES_PASSWORD")}
-    out_file.write_text(auth_config(auth_database_uri(values, host, port)))
-    out_file.chmod(0o600)
+    try:
+        write_private(out_file, auth_config_from_environment(dict(os.environ)))
+    except KeyError as error:
+        raise fail(f"environment: {error.args[0]} is not set") from None

@@ -1,3 +1,0 @@
-CREATE DATABASE prefect;
-CREATE DATABASE mlflow;
-CREATE DATABASE mlflow_auth;
