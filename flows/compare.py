@@ -130,7 +130,7 @@ def check_shared_directory(address: str, directory: Path) -> None:
     written): `ConfigError` naming the workers that do not."""
     from distributed import Client
 
-    marker = directory / f".cluster-probe-{secrets.token_hex(8)}"
+    marker = directory.absolute() / f".cluster-probe-{secrets.token_hex(8)}"
     marker.write_text("")
     try:
         with Client(address, timeout=60) as client:
@@ -319,7 +319,8 @@ def compare_methods(
     fails is reported and left out of the tables; the others go on. Several processes may share
     ``directory``: a run another process holds is waited for, then reused.
     """
-    directory = directory or default_compare_dir(compare)
+    # absolute: workers started elsewhere have other working directories
+    directory = str(Path(directory or default_compare_dir(compare)).absolute())
     Path(directory).mkdir(parents=True, exist_ok=True)
     logger = get_run_logger()
     configs = run_configs(compare)
