@@ -1,10 +1,16 @@
-"""Scaling of `gcurriculum compare` on Prefect's Dask task runner: one worker vs two.
+"""Scaling of `gcurriculum compare` on Prefect's Dask task runner: one worker vs two, against
+what two independent processes reach on the same machine in the same run.
 
-The same small grid (4 runs: base and gc-generation, seeds 0 and 1, LunarLander, 2 epochs of
-6000 steps, [32, 32] nets) twice, in fresh directories: with ``workers=1`` (one after the
-other) and ``workers=2`` (a local Dask cluster of two single-threaded processes; a local MLflow
-tracking server takes the writes). Prints both wall times and their ratio (target >= 1.7 on 2
-idle cores); the two tables must be equal.
+1. The grid (4 runs: base and gc-generation, seeds 0 and 1, LunarLander with engine failures,
+   SBX SAC [64, 64] with 8 fused updates, 2 epochs of 10 000 steps: runs of minutes) twice, in
+   fresh directories: ``workers=1`` (one after the other) and ``workers=2`` (a local Dask
+   cluster of two single-threaded processes; a local MLflow tracking server takes the writes).
+   The two tables must be equal.
+2. The ceiling: the same work as two independent ``gcurriculum train`` processes (two runs of
+   the grid each, one after the other), side by side, against the four runs one after the
+   other in one process: the speed-up two processes reach with nothing between them.
+3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
+   default) and off (what the project's servers run with).
 
     python benchmarks/compare_scaling.py [--workers 2]
     set -a; . .stack/stack.env; set +a                  # on the stack (gcurriculum stack up)
@@ -14,7 +20,12 @@ idle cores); the two tables must be equal.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import shlex
+import socket
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,14 +46,19 @@ SPEC = CompareConfig(
     preset="smoke",
     overrides={
         "epochs": 2,
-        "steps_per_epoch": 6000,
-        "agent.net_arch": [32, 32],
-        "test_set_size": 50,
+        "steps_per_epoch": 10_000,
+        "agent.backend": "sbx",
+        "agent.net_arch": [64, 64],
+        "agent.train_freq": 8,
+        "agent.gradient_steps": 8,
+        "agent.learning_starts": 1000,
+        "agent.batch_size": 256,
+        "test_set_size": 100,
         "validation_set_size": 0,
         "final_test_set_size": 0,
         "render_failures": 0,
-        "ga.population_size": 50,
-        "ga.curriculum_size": 50,
+        "ga.population_size": 100,
+        "ga.curriculum_size": 100,
         "env.max_episode_steps": 400,
     },
 )
@@ -61,6 +77,101 @@ def timed(workers: int, root: Path, tracking_uri: str | None) -> tuple[float, fl
         for e in RunStore(run_dir).read_manifest().epochs
     )
     return seconds, epochs, [r.model_dump(exclude={"run_ids"}) for r in summary.rows]
+
+
+def _train_commands(root: Path) -> list[list[str]]:
+    """The grid's runs as ``gcurriculum train`` commands."""
+    from flows.compare import run_configs
+
+    commands = []
+    for config in run_configs(SPEC):
+        overrides = [f"{key}={value}" for key, value in _overrides(config).items()]
+        command = [
+            sys.executable, "-m", "flows.cli", "train", "--method", config.method,
+            "--preset", "smoke", "--seed", str(config.seed), "--no-register",
+            "--run-dir", str(root / f"{config.name}-seed{config.seed}"),
+        ]  # fmt: skip
+        for override in overrides:
+            command += ["--set", override]
+        commands.append(command)
+    return commands
+
+
+def _overrides(config) -> dict[str, object]:
+    row = next(r for r in SPEC.rows() if r.label == config.name)
+    values = {**SPEC.overrides, **row.overrides}
+    if row.label != row.method:
+        values["label"] = row.label
+    return {k: json.dumps(v) if not isinstance(v, str) else v for k, v in values.items()}
+
+
+def independent(root: Path) -> tuple[float, float]:
+    """Wall seconds of the four runs one after the other in one lane, and as two lanes of two
+    side by side (each lane a shell running its two ``gcurriculum train`` one after the other)."""
+    commands = _train_commands(root / "serial")
+    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{root / 'serial.db'}"}
+    start = time.perf_counter()
+    for command in commands:
+        subprocess.run(command, env=env, check=True, capture_output=True)
+    serial = time.perf_counter() - start
+    commands = _train_commands(root / "lanes")
+    start = time.perf_counter()
+    lanes = []
+    for lane, pair in enumerate((commands[0::2], commands[1::2])):
+        lane_env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{root / f'lane{lane}.db'}",
+                    "PREFECT_HOME": str(root / f"prefect-{lane}")}  # fmt: skip
+        script = " && ".join(shlex.join(c) for c in pair)
+        lanes.append(
+            subprocess.Popen(
+                ["sh", "-c", script],
+                env=lane_env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+    for process in lanes:
+        assert process.wait() == 0
+    return serial, time.perf_counter() - start
+
+
+def idle_cpu(root: Path, job_execution: bool, seconds: float = 30.0) -> float:
+    """CPU seconds an idle ``mlflow server`` (and its children) uses in ``seconds``."""
+    port = _free_port()
+    env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": str(job_execution).lower()}
+    server = subprocess.Popen(
+        [str(Path(sys.executable).with_name("mlflow")), "server", "--backend-store-uri",
+         f"sqlite:///{root / f'idle-{job_execution}.db'}", "--host", "127.0.0.1",
+         "--port", str(port)],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    try:
+        time.sleep(20)  # started and settled
+        before = _tree_cpu(server.pid)
+        time.sleep(seconds)
+        return _tree_cpu(server.pid) - before
+    finally:
+        os.killpg(server.pid, 15)
+        server.wait(timeout=60)
+
+
+def _tree_cpu(pid: int) -> float:
+    """User + system CPU seconds of the process group ``pid`` leads (the server and the
+    processes it started: it runs in a session of its own), from /proc."""
+    total, ticks = 0.0, os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pid:  # its process group
+            total += (int(fields[11]) + int(fields[12])) / ticks
+    return total
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
 
 
 def main() -> None:
@@ -88,6 +199,17 @@ def main() -> None:
         f"{parallel - work_parallel / args.workers:.1f} s ({args.workers} workers: cluster and "
         "tracking server start, flow runs, imbalance)"
     )
+    with tempfile.TemporaryDirectory() as tmp:
+        one_lane, two_lanes = independent(Path(tmp))
+        print(
+            f"independent processes: 4 runs in one lane {one_lane:.1f} s, in two lanes "
+            f"{two_lanes:.1f} s: speed-up {one_lane / two_lanes:.2f}; the grid's "
+            f"{serial / parallel:.2f} is {100 * (serial / parallel) / (one_lane / two_lanes):.0f} % "
+            "of it"
+        )
+        on = idle_cpu(Path(tmp), True)
+        off = idle_cpu(Path(tmp), False)
+        print(f"idle mlflow server, CPU seconds in 30 s: job execution on {on:.2f}, off {off:.2f}")
 
 
 if __name__ == "__main__":
