@@ -201,11 +201,11 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as tmp:
         one_lane, two_lanes = independent(Path(tmp))
+        ceiling, grid = one_lane / two_lanes, serial / parallel
         print(
             f"independent processes: 4 runs in one lane {one_lane:.1f} s, in two lanes "
-            f"{two_lanes:.1f} s: speed-up {one_lane / two_lanes:.2f}; the grid's "
-            f"{serial / parallel:.2f} is {100 * (serial / parallel) / (one_lane / two_lanes):.0f} % "
-            "of it"
+            f"{two_lanes:.1f} s: speed-up {ceiling:.2f}; the grid's {grid:.2f} is "
+            f"{100 * grid / ceiling:.0f} % of it"
         )
         on = idle_cpu(Path(tmp), True)
         off = idle_cpu(Path(tmp), False)
