@@ -8,7 +8,8 @@ what a person comparing methods looks for first:
   (logged once, after the last epoch);
 - ``robustness/``: per epoch, the held-out test set's failure rate and reward, then the
   validation set's (``failure_rate``, ``reward``, ``validation_*``: the first row of charts);
-- ``robustness_detail/``: their standard errors and the test episodes' mean length;
+- ``robustness_detail/``: the standard errors (per epoch and of the final test) and the test
+  episodes' mean length;
 - ``search/``: what the GA (or another method's search) did and what its curriculum is like
   (size, bred share, distance, lengths, fallback draws; a method's own figures as
   ``search/<key>``);
@@ -38,12 +39,16 @@ def _m(name: str, description: str) -> str:
 TABLE: list[MetricName] = []
 
 FINAL_FAILURE_RATE = _m("final_test/final_failure_rate", "Last epoch's policy, final test set.")
-FINAL_FAILURE_RATE_STDERR = _m("final_test/final_failure_rate_stderr", "Its standard error.")
+FINAL_FAILURE_RATE_STDERR = _m(
+    "robustness_detail/final_failure_rate_stderr", "Its standard error (final test)."
+)
 FINAL_REWARD = _m("final_test/final_reward", "Last epoch's policy: mean reward.")
 SELECTED_FAILURE_RATE = _m(
     "final_test/selected_failure_rate", "The validation-selected (registered) policy."
 )
-SELECTED_FAILURE_RATE_STDERR = _m("final_test/selected_failure_rate_stderr", "Its s.e.")
+SELECTED_FAILURE_RATE_STDERR = _m(
+    "robustness_detail/selected_failure_rate_stderr", "Its standard error (final test)."
+)
 SELECTED_REWARD = _m("final_test/selected_reward", "The selected policy: mean reward.")
 SELECTED_EPOCH = _m("final_test/selected_epoch", "The epoch the validation set selected.")
 
