@@ -4,24 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from gymnasium.envs.box2d.lunar_lander import heuristic
+import torch
 
 import flows  # noqa: F401  (quiet Prefect defaults before Prefect is imported)
-from gc_lib.system.threads import single_core
+from gc_lib.benchmarks.lunar_lander import heuristic_actions as heuristic_policy
+from tests.fixtures import mlflow_store, prefect_server  # noqa: F401  (fixtures for the suite)
 
-single_core()
-
-
-class _ContinuousFlag:
-    continuous = True
-
-
-_ContinuousFlag.unwrapped = _ContinuousFlag  # heuristic() reads env.unwrapped.continuous
-
-
-def heuristic_policy(observations: np.ndarray) -> np.ndarray:
-    """gymnasium's hand-written LunarLander controller, batched: lands ~98% of stock scenarios."""
-    return np.stack([heuristic(_ContinuousFlag, obs) for obs in observations]).astype(np.float32)
+torch.set_num_threads(1)  # as every run; a CPU of its own comes with the first task
 
 
 def zero_policy(observations: np.ndarray) -> np.ndarray:

@@ -1,25 +1,10 @@
-"""A real local Prefect server (isolated database) and a real MLflow store in a temp dir."""
+"""Every test here runs against the real local Prefect server (`tests.fixtures`)."""
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import pytest
-from prefect.testing.utilities import prefect_test_harness
 
 
-@pytest.fixture(scope="session", autouse=True)
-def prefect_server():
-    with prefect_test_harness(server_startup_timeout=180):
-        yield
-
-
-@pytest.fixture
-def mlflow_store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """Work in a temp dir with MLflow's SQLite store (and artifacts) inside it."""
-    monkeypatch.chdir(tmp_path)
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
-    assert os.environ["MLFLOW_TRACKING_URI"] == uri
-    return tmp_path
+@pytest.fixture(autouse=True)
+def _on_a_prefect_server(prefect_server: None) -> None:
+    """The session's Prefect server, started by the first test that needs it."""

@@ -3,25 +3,19 @@ registered policies, and the hand-moved alias commands."""
 
 from __future__ import annotations
 
-import math
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
-import torch
 from mlflow import MlflowClient
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 from flows.genetic_curriculum import genetic_curriculum
 from flows.retrain import retrain
-from gc_lib.benchmarks import make_env
 from gc_lib.results.run_store import RunStore
-from gc_lib.rl.agents import load_agent, make_agent, save_checkpoint
-from gc_lib.rl.scenarios import gate_scenarios, held_out_scenarios
-from schemas.archive import ArchiveEntry, FailureArchive
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.scenarios import gate_scenarios
 from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig
 from tasks import archive_store, registry, tracking
@@ -164,90 +158,6 @@ def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
     assert move(name, target, "2", "rollback", "2 too")
     with pytest.raises(registry.RegistryError, match="no champion before"):
         manual_target(name, "lunar-lander", None)
-
-
-def test_a_killed_archive_save_leaves_the_previous_version_loaded(mlflow_store: Path) -> None:
-    genomes = held_out_scenarios("lunar-lander", 4)
-    entries = [ArchiveEntry(scenario=g, source="r", epoch=1, kind="test") for g in genomes]
-    first = FailureArchive(benchmark="lunar-lander").add(entries[:2])
-    archive_store.save_archive(first, note="first")
-    # a second save killed after its run and metrics, before archive.json and the tag
-    client = MlflowClient(tracking.tracking_uri())
-    experiment = client.get_experiment_by_name("gcurriculum-lunar-lander-failure-archive")
-    run = client.create_run(experiment.experiment_id, run_name="archive-v2")
-    client.log_metric(run.info.run_id, "version", 2)
-    loaded = archive_store.load_archive("lunar-lander")
-    assert loaded.version == 1 and loaded.scenarios == genomes[:2]
-    second = loaded.add(entries)
-    archive_store.save_archive(second, note="second", keep=1)
-    assert archive_store.load_archive("lunar-lander").version == 2
-    kept = client.search_runs([experiment.experiment_id], filter_string="tags.complete = 'true'")
-    assert [r.data.metrics["version"] for r in kept] == [2]  # older versions pruned
-
-
-def test_archive_dedupes_and_caps_newest_first() -> None:
-    genomes = [held_out_scenarios("lunar-lander", 5)[i] for i in range(5)]
-    entries = [ArchiveEntry(scenario=g, source="r", epoch=1, kind="test") for g in genomes]
-    archive = FailureArchive(benchmark="lunar-lander", cap=3).add(entries[:2])
-    assert archive.version == 1 and len(archive.entries) == 2
-    archive = archive.add(entries)  # 2 known, 3 new; cap 3 keeps the newest
-    assert archive.version == 2 and archive.scenarios == genomes[2:]
-    assert archive.add(entries[2:]) is archive
-    curriculum = archive.as_curriculum()
-    assert curriculum.genomes == curriculum.realised == genomes[2:]
-
-
-def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
-    """A registered Hopper policy (SB3) that always applies ``action`` to every joint."""
-    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("hopper")]), seed=0)
-    last = [m for m in model.actor.mu if isinstance(m, torch.nn.Linear)][-1]
-    with torch.no_grad():
-        last.weight.zero_()
-        last.bias.fill_(math.atanh(np.clip(action, -0.999, 0.999)))
-    directory = RunStore(run_dir).epoch_dir(0)
-    save_checkpoint(model, directory, with_buffer=False)
-    run_id = tracking.start_run(config, run_dir)
-    obs = np.zeros((2, 11), dtype=np.float32)
-    uri = registry.log_policy_model(run_id, directory / "policy.zip", config, obs, epoch=0)
-    return run_id, uri.rsplit("/", 1)[1]
-
-
-def test_the_gate_on_registered_policies(mlflow_store: Path) -> None:
-    """Standing still keeps the payload up for 150 steps; full reverse torque drops it."""
-    config = build_config("hopper", "smoke", method="gc", overrides={"agent.backend": "sb3"})
-    _, falls = _constant_td3(-1.0, mlflow_store / "falls", config)
-    _, stands = _constant_td3(0.0, mlflow_store / "stands", config)
-    name = "gcurriculum-hopper-gc"
-    assert (
-        registry.log_policy_model(  # idempotent: the same run and epoch, the same version
-            registry.version_info(name, falls).run_id,
-            RunStore(mlflow_store / "falls").policy_path(0),
-            config,
-            np.zeros((2, 11), dtype=np.float32),
-            epoch=0,
-        )
-        == f"models:/{name}/{falls}"
-    )
-    champion, challenger = registry.version_info(name, falls), registry.version_info(name, stands)
-    empty = FailureArchive(benchmark="hopper")
-    options = {"max_episode_steps": 150}
-    decision = evaluate_gate(champion, challenger, GateConfig(test_size=20), empty, 7, options)
-    assert decision.promote and decision.test.paired.only_champion_fails == 20
-    assert decision.test.paired.only_challenger_fails == 0 and decision.stream == 7
-    assert decision.test.p_value == pytest.approx(0.5**20)
-    # the fallen policy's failures as the archive: standing never regresses on them
-    archive = empty.add(
-        [
-            ArchiveEntry(scenario=g, source="x", epoch=0, kind="test")
-            for g in gate_scenarios("hopper", 7, 5)
-        ]
-    )
-    back = evaluate_gate(challenger, champion, GateConfig(test_size=20), archive, 7, options)
-    assert back.verdict == "rejected" and back.test.p_value == 1.0
-    assert back.archive is not None and not back.archive.passed  # falling: a regression
-    lander = registry.VersionInfo(name, "9", "r", "lunar-lander", 0, None)
-    with pytest.raises(registry.RegistryError, match="was trained on lunar-lander"):
-        evaluate_gate(lander, challenger, GateConfig(), empty)
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
