@@ -1,4 +1,5 @@
-"""Keep a normal run's console free of telemetry, banners and shutdown noise.
+"""Keep a normal run's console free of telemetry, banners and shutdown noise, and its start
+patient on a busy machine.
 
 Prefect's ephemeral server sends a telemetry heartbeat (which can log a "database is locked"
 traceback on SQLite) and announces itself with a multi-line banner; its events worker warns
@@ -23,6 +24,9 @@ _DEFAULTS = {
     # with a tracking server, MLflow prints two "View run/experiment at" lines per run it ends;
     # the run's own summary already names the MLflow run
     "MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT": "true",
+    # the ephemeral server starts in ~5 s on an idle machine, but past Prefect's default 20 s
+    # when both cores are busy training (seen here): a run would die before its first epoch
+    "PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS": "120",
 }
 _BANNERS = ("Starting temporary server", "Stopping temporary server")
 
