@@ -15,7 +15,6 @@ from pathlib import Path
 
 import gymnasium as gym
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.baselines.adversarial import (
     AdversaryGame,
@@ -32,9 +31,9 @@ from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.scenarios import ScenarioSampler
 from gc_lib.rl.schedules import RandomSchedule, ScenarioSchedule
 from gc_lib.rl.training import (
+    continue_agent,
     epoch_zero_env,
     fresh_agent,
-    learn_steps,
     require_checkpoint,
     scheduled_env,
     train_stats,
@@ -93,26 +92,22 @@ def train_players(
     """The protagonist against the frozen adversary, then the adversary against it."""
     require_checkpoint(previous)
     start = time.perf_counter()
-    agent, cls = config.agent, _agent_class(spec, config)
+    cls, seed = _agent_class(spec, config), agent_seed(config.seed, epoch)
     env = scheduled_env(config, schedule)
-    frozen = SB3Policy(load_agent(agent, previous, name=ADVERSARY))
+    frozen = SB3Policy(load_agent(config.agent, previous, name=ADVERSARY))
     learner_env = AgainstAdversary(env, _game(spec, config, env, epoch), frozen)
-    vec = DummyVecEnv([lambda: learner_env])
-    model = load_agent(agent, previous, vec, with_buffer=True, cls=cls)
-    learn_steps(model, config.steps_per_epoch, agent_seed(config.seed, epoch), progress)
-    save_checkpoint(model, output, with_buffer=True)
-    vec.close()
+    model = continue_agent(
+        config, learner_env, previous, output, config.steps_per_epoch, seed, progress, cls=cls
+    )
     adversary_steps = max(1, round(config.adversary.steps_ratio * config.steps_per_epoch))
     fresh = RandomSchedule(
         ScenarioSampler(config.benchmark), stream(config.seed, "adversary", epoch)
     )
     adv_base = scheduled_env(config, fresh)
     adv_env = AsAdversary(adv_base, _game(spec, config, adv_base, epoch), SB3Policy(model))
-    adv_vec = DummyVecEnv([lambda: adv_env])
-    adversary = load_agent(agent, previous, adv_vec, with_buffer=True, name=ADVERSARY, cls=cls)
-    learn_steps(adversary, adversary_steps, agent_seed(config.seed, epoch) + 1, None)
-    save_checkpoint(adversary, output, with_buffer=True, name=ADVERSARY)
-    adv_vec.close()
+    continue_agent(
+        config, adv_env, previous, output, adversary_steps, seed + 1, name=ADVERSARY, cls=cls
+    )
     return train_stats(
         env, config.steps_per_epoch, int(model.num_timesteps), start, adversary_steps
     )

@@ -187,6 +187,29 @@ def require_checkpoint(directory: Path) -> None:
         raise FileNotFoundError(f"no checkpoint in {directory}")
 
 
+def continue_agent(
+    config: RunConfig,
+    env: gym.Env,
+    previous: Path,
+    output: Path,
+    steps: int,
+    seed: int,
+    progress: ProgressFn | None = None,
+    *,
+    name: str = POLICY,
+    cls: type[OffPolicyAlgorithm] | None = None,
+    warmup: Policy | None = None,
+) -> OffPolicyAlgorithm:
+    """Agent ``name`` of checkpoint ``previous``, with its replay buffer, trained ``steps``
+    steps on ``env`` (`learn_steps`) and saved into ``output``; the trained agent."""
+    vec = DummyVecEnv([lambda: env])
+    model = load_agent(config.agent, previous, vec, with_buffer=True, name=name, cls=cls)
+    learn_steps(model, steps, seed, progress, warmup)
+    save_checkpoint(model, output, with_buffer=True, name=name)
+    vec.close()
+    return model
+
+
 def train_epoch(
     config: RunConfig,
     epoch: int,
@@ -199,10 +222,9 @@ def train_epoch(
     require_checkpoint(previous)
     start = time.perf_counter()
     env = scheduled_env(config, schedule)
-    vec = DummyVecEnv([lambda: env])
-    model = load_agent(config.agent, previous, vec, with_buffer=True)
     seed = agent_seed(config.seed, epoch)
-    learn_steps(model, config.steps_per_epoch, seed, progress, warmup_policy(config))
-    save_checkpoint(model, output, with_buffer=True)
-    vec.close()
+    model = continue_agent(
+        config, env, previous, output, config.steps_per_epoch, seed, progress,
+        warmup=warmup_policy(config),
+    )  # fmt: skip
     return train_stats(env, config.steps_per_epoch, int(model.num_timesteps), start)
