@@ -12,21 +12,24 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
-import ipaddress
 import os
-import secrets
-from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
 from typing import Any
-from urllib.parse import urlparse
 
-from prefect import flow, get_client, get_run_logger, task
+from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
 from prefect.cache_policies import NO_CACHE
-from prefect_dask import DaskTaskRunner
 
+from flows.cluster import (
+    check_cluster,
+    check_shared_directory,
+    dask_runner,
+    endpoints,
+    is_local,
+    workers_share_this_api,
+)
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.methods.registry import configure
 from gc_lib.results.comparison_report import write_comparison
@@ -37,7 +40,7 @@ from schemas.naming import artifact_key
 from schemas.presets import ConfigError
 from schemas.results import ComparisonSummary, FailedRun, RunSummary
 from tasks import tracking
-from tasks.tracking_server import is_sqlite, serving
+from tasks.tracking_server import serving
 
 
 def comparison_spec(
@@ -60,89 +63,6 @@ def comparison_spec(
     fields.update({k: v for k, v in given.items() if v is not None})
     fields["overrides"] = {**fields.get("overrides", {}), **(overrides or {})}
     return CompareConfig.model_validate(fields)
-
-
-ENDPOINT_KEYS = (
-    "PREFECT_API_URL",
-    "PREFECT_API_AUTH_STRING",
-    "MLFLOW_TRACKING_URI",
-    "MLFLOW_TRACKING_USERNAME",
-    "MLFLOW_TRACKING_PASSWORD",
-)
-"""What a worker of an existing cluster needs to report to the servers this process uses."""
-
-
-def endpoints() -> dict[str, str]:
-    """The Prefect and MLflow endpoints and credentials of this process, for the workers."""
-    values = {key: os.environ[key] for key in ENDPOINT_KEYS if os.environ.get(key)}
-    values["MLFLOW_TRACKING_URI"] = tracking.tracking_uri()
-    return values
-
-
-def _scheduler_host(address: str) -> str | None:
-    return urlparse(address if "://" in address else f"tcp://{address}").hostname
-
-
-def _loopback(host: str | None) -> bool:
-    if not host or host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
-
-
-def check_cluster(address: str | None) -> None:
-    """An existing Dask cluster writes to the servers from its workers: `ConfigError` unless
-    the tracking URI is a server, and, for a cluster on other machines, unless neither server
-    is given by a loopback address the workers could not reach."""
-    if address is None:
-        return
-    if is_sqlite(tracking.tracking_uri()):
-        raise ConfigError(
-            "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
-            "server, not a SQLite file"
-        )
-    if _loopback(_scheduler_host(address)):
-        return
-    for key in ("MLFLOW_TRACKING_URI", "PREFECT_API_URL"):
-        value = tracking.tracking_uri() if key == "MLFLOW_TRACKING_URI" else os.environ.get(key)
-        if value is None:
-            if key == "PREFECT_API_URL":
-                raise ConfigError(
-                    f"address: the cluster at {address} is on another machine; set "
-                    "PREFECT_API_URL to a Prefect server its workers can reach"
-                )
-            continue
-        if _loopback(urlparse(value).hostname):
-            raise ConfigError(
-                f"address: the cluster at {address} is on another machine, but {key} is "
-                f"{value}, a loopback address its workers cannot reach"
-            )
-
-
-def _sees(path: str) -> bool:
-    return Path(path).is_file()
-
-
-def check_shared_directory(address: str, directory: Path) -> None:
-    """Every worker of the cluster at ``address`` must see ``directory`` (where the runs are
-    written): `ConfigError` naming the workers that do not."""
-    from distributed import Client
-
-    marker = directory.absolute() / f".cluster-probe-{secrets.token_hex(8)}"
-    marker.write_text("")
-    try:
-        with Client(address, timeout=60) as client:
-            seen = client.run(_sees, str(marker))
-    finally:
-        marker.unlink(missing_ok=True)
-    blind = sorted(worker for worker, ok in seen.items() if not ok)
-    if blind or not seen:
-        raise ConfigError(
-            f"directory: {', '.join(blind) or 'no worker'} of the cluster at {address} cannot "
-            f"see {directory.resolve()}; the runs need a filesystem all workers share"
-        )
 
 
 def run_configs(compare: CompareConfig) -> list[RunConfig]:
@@ -223,16 +143,6 @@ def train_run(config: RunConfig, run_dir: str, servers: dict[str, str]) -> RunSu
     return genetic_curriculum(config, run_dir, False)
 
 
-def dask_runner(workers: int, address: str | None) -> DaskTaskRunner:
-    """An existing Dask scheduler (``address``), or a local cluster of ``workers`` processes
-    with one thread each (the runs are single-threaded; processes, not threads, use cores)."""
-    if address is not None:
-        return DaskTaskRunner(address=address)
-    return DaskTaskRunner(
-        cluster_kwargs={"n_workers": workers, "threads_per_worker": 1, "processes": True}
-    )
-
-
 @flow(name="run-grid", log_prints=False)
 def run_grid(
     configs: list[RunConfig], run_dirs: list[str]
@@ -281,23 +191,6 @@ def _serial(
     return done, failed, busy
 
 
-@contextmanager
-def _workers_share_this_api() -> Iterator[None]:
-    """Point the local Dask workers (spawned with this process's environment) at this
-    process's Prefect API. Without a ``PREFECT_API_URL``, each worker would start an ephemeral
-    Prefect server of its own, over the same database, and a worker killed by a signal would
-    leave it running."""
-    if os.environ.get("PREFECT_API_URL"):
-        yield
-        return
-    with get_client(sync_client=True) as client:
-        os.environ["PREFECT_API_URL"] = str(client.api_url).rstrip("/")
-    try:
-        yield
-    finally:
-        os.environ.pop("PREFECT_API_URL", None)
-
-
 @flow(name="compare-methods", log_prints=False)
 def compare_methods(
     compare: CompareConfig,
@@ -329,8 +222,7 @@ def compare_methods(
     check_cluster(address)
     if address is not None:
         check_shared_directory(address, Path(directory))
-    on_this_machine = address is None or _loopback(_scheduler_host(address))
-    shared_api = _workers_share_this_api() if parallel and on_this_machine else nullcontext()
+    shared_api = workers_share_this_api() if parallel and is_local(address) else nullcontext()
     with serving(Path(directory)) if parallel else nullcontext(), shared_api:
         if parallel:
             grid = run_grid.with_options(task_runner=dask_runner(workers, address))

@@ -22,6 +22,7 @@ from schemas import metrics as M
 from schemas.archive import FailureArchive
 from schemas.promotion import ChampionAction, ChampionMove, GateConfig, GateDecision
 from tasks import registry
+from tasks.champion import move_champion, now, record_move, rollback_target, who
 from tasks.tracking import client
 
 
@@ -91,10 +92,10 @@ def record_decision(decision: GateDecision, challenger: registry.VersionInfo) ->
     mlflow_client.set_tag(challenger.run_id, "gate_decision", decision.verdict)
     mlflow_client.set_tag(challenger.run_id, "gate_reason", decision.reason[:4000])
     mlflow_client.set_tag(challenger.run_id, "gate_champion", decision.champion)
-    now = int(time.time() * 1000)
+    stamp = int(time.time() * 1000)
     mlflow_client.log_batch(
         challenger.run_id,
-        metrics=[Metric(k, float(v), now, 0) for k, v in gate_metrics(decision).items()],
+        metrics=[Metric(k, float(v), stamp, 0) for k, v in gate_metrics(decision).items()],
     )
 
 
@@ -131,18 +132,18 @@ def move(
     """Move ``champion`` to ``target`` if it is still ``expected`` (compare-and-swap), and
     append the move, or its failure to happen (``champion_after`` None), to the champion
     history. Whether it moved."""
-    moved = registry.move_champion(name, target.version, expected)
+    moved = move_champion(name, target.version, expected)
     before = None if expected is None else f"models:/{name}/{expected}"
     history = ChampionMove(
         action=action,
         champion_before=before,
         champion_after=target.uri if moved else None,
-        who=registry.who(),
-        when=registry.now(),
+        who=who(),
+        when=now(),
         reason=reason if moved else f"stale: the champion was no longer {before}; {reason}",
     )
     metrics = gate_metrics(decision) if decision is not None else None
-    registry.record_move(name, history, metrics, decision.markdown() if decision else "")
+    record_move(name, history, metrics, decision.markdown() if decision else "")
     if moved and action in ("manual-promote", "rollback"):
         registry.tag_version(
             name,
@@ -160,14 +161,14 @@ def promote(
     if decision.promote and not move(name, challenger, champion, "gate", decision.reason, decision):
         decision = decision.model_copy(update={"verdict": "stale"})
     elif not decision.promote:
-        registry.record_move(
+        record_move(
             name,
             ChampionMove(
                 action="gate",
                 champion_before=f"models:/{name}/{champion}",
                 champion_after=None,
-                who=registry.who(),
-                when=registry.now(),
+                who=who(),
+                when=now(),
                 reason=decision.reason,
             ),
             gate_metrics(decision),
@@ -188,7 +189,7 @@ def manual_target(
     if champion is None:
         raise registry.RegistryError(f"champion: model {name!r} has no champion yet")
     if version is None:
-        previous = registry.rollback_target(name)
+        previous = rollback_target(name)
         if previous is None:
             raise registry.RegistryError(
                 f"rollback: {name}'s champion history has no champion before {champion.uri}"

@@ -71,7 +71,8 @@ def compare(
     several processes can also share one --dir: each trains the runs no other holds.
     """
     try:
-        from flows.compare import check_cluster, comparison_spec, run_configs
+        from flows.cluster import check_cluster
+        from flows.compare import comparison_spec, run_configs
 
         spec = comparison_spec(
             _read_spec(spec_file) if spec_file is not None else None,

@@ -19,6 +19,7 @@ from gc_lib.rl.scenarios import gate_scenarios
 from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig
 from tasks import archive_store, registry, tracking
+from tasks.champion import champion_history, rollback_target
 from tasks.promotion import evaluate_gate, manual_target, move, promote
 from tasks.retrain import NoChampion
 from tests.agent_state import BACKENDS, optimiser_steps, same_weights
@@ -112,7 +113,7 @@ def test_retrain_bootstraps_gates_grows_the_archive_and_keeps_lineage(mlflow_sto
     chain = [tags["version"] for tags in registry.lineage(name, third.challenger.rsplit("/")[-1])]
     assert chain == ["4", "3", "2", "1"]
     assert registry.lineage(name, "1")[0]["parent"] == "from scratch"
-    moves = registry.champion_history(name)
+    moves = champion_history(name)
     assert [m.action for m in moves[:3]] == ["bootstrap", "gate", "manual-promote"]
     assert moves[0].reason.startswith("bootstrap: the best of 1 registered version(s)")
     archive = archive_store.load_archive("lunar-lander")
@@ -137,7 +138,7 @@ def test_a_hand_move_while_a_gate_runs_makes_its_decision_stale(mlflow_store: Pa
     assert registry.alias_version(name, "champion").version == "3"  # nothing moved
     client = MlflowClient(tracking.tracking_uri())
     assert client.get_model_version(name, "2").tags["gate"] == "stale"
-    assert registry.champion_history(name)[-1].champion_after is None
+    assert champion_history(name)[-1].champion_after is None
 
 
 def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
@@ -149,11 +150,11 @@ def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
     assert move(name, v1, None, "bootstrap", "start")
     assert move(name, v2, "1", "manual-promote", "better")
     assert move(name, v3, "2", "manual-promote", "better still")
-    assert registry.rollback_target(name) == "2"
+    assert rollback_target(name) == "2"
     champion, target = manual_target(name, "lunar-lander", None)
     assert (champion.version, target.version) == ("3", "2")
     assert move(name, target, "3", "rollback", "3 regressed in production")
-    assert registry.rollback_target(name) == "1"  # not back to 3
+    assert rollback_target(name) == "1"  # not back to 3
     champion, target = manual_target(name, "lunar-lander", None)
     assert move(name, target, "2", "rollback", "2 too")
     with pytest.raises(registry.RegistryError, match="no champion before"):
