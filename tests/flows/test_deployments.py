@@ -45,6 +45,17 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     run = lambda *a: subprocess.run(  # noqa: E731
         [*prefect, *a], cwd=root, env=env, capture_output=True, text=True, timeout=300
     )
+    # the champion to re-train: one registered smoke run (bootstrapped by the first retrain)
+    trained = subprocess.run(
+        [sys.executable, "-m", "flows.cli", "train", "--benchmark", "lunar-lander"]
+        + ["--preset", "smoke", "--epochs", "1", "--run-dir", str(tmp_path / "champion")],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert trained.returncode == 0, trained.stdout + trained.stderr
     assert run("work-pool", "create", "gcurriculum-process", "--type", "process").returncode == 0
     deployed = run("--no-prompt", "deploy", "--all")
     assert deployed.returncode == 0, deployed.stdout + deployed.stderr
@@ -95,7 +106,8 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     name = "gcurriculum-lunar-lander-gc"
     assert str(client.get_model_version_by_alias(name, "champion").version) == "1"
-    assert client.get_model_version(name, "2").tags["gate"] == "rejected"
+    assert "bootstrapped" in client.get_model_version(name, "1").tags
+    assert [client.get_model_version(name, v).tags["gate"] for v in ("2", "3")] == ["rejected"] * 2
 
 
 def test_retrain_deployment_waits_its_turn_and_keeps_its_time_zone() -> None:
