@@ -1,0 +1,50 @@
+"""Every committed experiment report is rebuilt from the run records committed beside it.
+
+An experiment folder under ``docs/results/`` that holds a ``spec.toml``, a ``runs/`` folder of
+records (written by ``gcurriculum report --keep``) and a ``results.md`` must give back exactly
+that ``results.md`` when ``gcurriculum report --spec ... --records .../runs`` runs on a clean
+clone: the published tables come from the repository alone, and a record that is missing, doubled
+or of another config fails here (the pooling refuses it).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from flows.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = sorted(
+    p.parent.relative_to(ROOT)
+    for p in (ROOT / "docs" / "results").glob("*/spec.toml")
+    if (p.parent / "runs").is_dir() and (p.parent / "results.md").is_file()
+)
+
+
+def test_some_experiment_keeps_its_records() -> None:
+    assert EXPERIMENTS, "no docs/results/* folder holds spec.toml, runs/ and results.md"
+
+
+@pytest.mark.parametrize("folder", EXPERIMENTS, ids=str)
+def test_the_report_is_rebuilt_from_its_records(
+    folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(ROOT)  # the report names each record by the path it was given
+    result = CliRunner().invoke(
+        app,
+        [
+            "report",
+            "--spec",
+            str(folder / "spec.toml"),
+            "--records",
+            str(folder / "runs"),
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    rebuilt = (tmp_path / "results.md").read_text()
+    assert rebuilt == (folder / "results.md").read_text()
