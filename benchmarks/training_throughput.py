@@ -29,12 +29,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from typing import Any
+
+from gc_lib.system.threads import PIN_ENV
 
 CASES: dict[str, dict[str, Any]] = {
     "lunar-64": {"benchmark": "lunar-lander", "preset": "demo"},
@@ -133,8 +136,12 @@ def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -
 
 
 def _child(case: str, variant: Variant, steps: int) -> dict[str, float]:
+    model_class = "crossq" if variant.crossq else "sbx-sac" if variant.stock_sbx else "project"
     command = [sys.executable, __file__, "--child", case, variant.backend, str(variant.fused)]
-    out = subprocess.run([*command, str(steps)], capture_output=True, text=True, check=False)
+    env = {**os.environ, PIN_ENV: "1" if variant.pinned else "0"}
+    out = subprocess.run(
+        [*command, str(steps), model_class], capture_output=True, text=True, check=False, env=env
+    )
     if out.returncode != 0:
         raise RuntimeError(f"{case} {variant.label} failed:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])

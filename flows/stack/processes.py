@@ -16,12 +16,15 @@ from flows.stack.credentials import write_private
 
 
 def start_time(pid: int) -> str | None:
-    """The process's start time in clock ticks since boot (/proc/PID/stat field 22)."""
+    """The process's start time in clock ticks since boot (/proc/PID/stat field 22); None
+    when no such process runs. A zombie (exited, not yet reaped by its parent: a stack
+    started by a process that is still alive, as in the tests) counts as ended."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except OSError:
         return None
-    return stat.rsplit(")", 1)[1].split()[19]
+    fields = stat.rsplit(")", 1)[1].split()
+    return None if fields[0] == "Z" else fields[19]
 
 
 def record(pid_file: Path, pid: int) -> None:

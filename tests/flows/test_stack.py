@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from flows.stack import Stack, StackError
+from flows.stack import Stack, StackError, processes
 from flows.stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
 from flows.stack.credentials import is_secret
 from flows.stack.processes import recorded_pid
@@ -372,6 +372,20 @@ def test_up_refuses_a_port_held_by_another_process_and_down_leaves_strangers_alo
         assert stranger.poll() is None  # not signalled
     finally:
         stranger.kill()
+
+
+def test_a_stopped_service_whose_parent_has_not_reaped_it_counts_as_stopped(tmp_path: Path) -> None:
+    """A service that exits on SIGTERM but stays a zombie (its parent, here this test, has not
+    waited for it) is stopped at once, not after the whole grace period."""
+    pid_file = tmp_path / "pids" / "sleeper.pid"
+    pid = processes.spawn(["sleep", "60"], dict(os.environ), tmp_path / "sleeper.log", pid_file)
+    assert recorded_pid(pid_file) == pid
+    started = time.monotonic()
+    assert processes.stop(pid_file, grace=30.0)
+    assert time.monotonic() - started < 5.0
+    assert Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    assert recorded_pid(pid_file) is None and not pid_file.exists()
+    os.waitpid(pid, 0)
 
 
 def test_compose_file_is_generated_from_the_stack_description() -> None:
