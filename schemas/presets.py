@@ -56,6 +56,15 @@ _SAC_DEMO: dict[str, Any] = {  # rl-zoo3's LunarLanderContinuous SAC, on [64, 64
     "train_freq": 8,  # 8 updates fused every 8 steps: one update per step, as rl-zoo3's
     "gradient_steps": 8,
 }
+# LunarLander's demo: the first 5000 steps are gymnasium's hand-written lander's actions (the
+# replay buffer starts with landings) and SB3's default learning rate; with rl-zoo3's 7.3e-4
+# and random warm-up actions, 3 of 5 seeds hovered to the time limit (docs/results.md, "The
+# demo's learner").
+_SAC_LUNAR_DEMO: dict[str, Any] = {
+    **_SAC_DEMO,
+    "learning_rate": 3e-4,
+    "warmup_actions": "heuristic",
+}
 _TD3_DEMO: dict[str, Any] = {**_TD3_PAPER, "net_arch": [64, 64], "learning_starts": 2_000}
 
 
@@ -147,7 +156,7 @@ def _demo_100k(*, agent: dict[str, Any]) -> dict[str, Any]:
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "lunar-lander": {
         "paper": _paper(epochs=80, steps=10_000, test=2500, agent=_SAC_PAPER, curriculum=100),
-        "demo": _demo_100k(agent=_SAC_DEMO),
+        "demo": _demo_100k(agent=_SAC_LUNAR_DEMO),
         "smoke": _smoke(algorithm="sac", max_episode_steps=120),
     },
     "bipedal-walker-hardcore": {
