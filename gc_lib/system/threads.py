@@ -2,12 +2,12 @@
 
 A run is single-threaded by design (two runs use two cores better than one run uses two). Torch
 obeys ``torch.set_num_threads(1)``. XLA, which computes SBX's updates, has no thread-count
-setting on the CPU (``XLA_FLAGS`` such as ``--xla_cpu_multi_thread_eigen=false`` leave a large
-matrix product at 1.95 CPU-seconds per second), but it runs on the CPUs its threads may use. So
-`single_core` pins every thread of the process to one CPU; threads and processes started later
-inherit it. Measured on this project's 2-core machines (SAC, [64, 64], 8 fused updates every 8
-steps): pinned 681-771 training steps/s, unpinned 449-526 (XLA's second thread costs more in
-hand-offs than it computes).
+setting on the CPU (``XLA_FLAGS`` such as ``--xla_cpu_multi_thread_eigen=false`` do not make it
+single-threaded), but it runs on the CPUs its threads may use. So `single_core` pins every
+thread of the process to one CPU; threads and processes started later inherit it. Measured on
+this project's 2-core machines (SAC, [64, 64], 8 fused updates every 8 steps;
+`benchmarks/training_throughput.py`, record docs/results/training-throughput/2026-12-16-b.md):
+pinned 943 training steps/s, not pinned 769.
 
 A process claims its CPU by holding an exclusive ``flock`` on a per-CPU lock file for the rest of
 its life (released by the kernel however the process ends), so two runs on one machine (two
@@ -93,3 +93,15 @@ def single_core() -> int | None:
 def claimed_cpu() -> int | None:
     """The CPU this process claimed (None: none yet, or pinning off)."""
     return _claim[0] if _claim is not None else None
+
+
+def release() -> None:
+    """Give the claimed CPU back and unpin the process (every CPU of the machine again): for a
+    process that trains in-process and then goes on to start other training processes (a
+    benchmark timing one grid after another), which would otherwise find its CPU taken."""
+    global _claim
+    if _claim is None:
+        return
+    _claim[1].close()  # closing the lock file drops the flock
+    _claim = None
+    _pin_threads(set(machine_cpus()))
