@@ -1,18 +1,22 @@
 """Scaling of `gcurriculum compare` on Prefect's Dask task runner: one worker vs two, against
 what two independent processes reach on the same machine in the same run.
 
-1. The grid (4 runs: base and gc-generation, seeds 0 and 1, LunarLander with engine failures,
-   SBX SAC [64, 64] with 8 fused updates, 2 epochs of 10 000 steps: runs of minutes) twice, in
-   fresh directories: ``workers=1`` (one after the other) and ``workers=2`` (a local Dask
-   cluster of two single-threaded processes; a local MLflow tracking server takes the writes).
-   The two tables must be equal.
+1. The grid of ``benchmarks/compare_scaling.toml`` (4 runs: base and gc-generation, seeds 0 and
+   1, LunarLander with engine failures, SBX SAC [64, 64] with 8 fused updates, ``--epochs``
+   epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in a fresh
+   directory, as a user runs it: ``--workers 1`` (one after the other) and ``--workers 2`` (a
+   local Dask cluster of two single-threaded processes; a local MLflow tracking server takes
+   the writes). The two tables must be equal.
 2. The ceiling: the same work as two independent ``gcurriculum train`` processes (two runs of
    the grid each, one after the other), side by side, against the four runs one after the
-   other in one process: the speed-up two processes reach with nothing between them.
+   other: the speed-up two processes reach with nothing between them.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
 
-    python benchmarks/compare_scaling.py [--workers 2]
+Each step runs in processes of its own (an earlier version trained the one-worker grid inside
+this script, whose claimed CPU and pinned Prefect server then slowed every later step).
+
+    python benchmarks/compare_scaling.py [--workers 2] [--epochs 3]
     set -a; . .stack/stack.env; set +a                  # on the stack (gcurriculum stack up)
     python benchmarks/compare_scaling.py --tracking-uri "$MLFLOW_TRACKING_URI"
 """
@@ -28,64 +32,55 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
-import flows  # noqa: F401  (quiet Prefect defaults)
-from flows.compare import compare_methods
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
-from schemas.config import CompareConfig, Variant
+from schemas.config import CompareConfig
 
-SPEC = CompareConfig(
-    benchmark="lunar-lander",
-    methods=["base"],
-    variants=[
-        Variant(label="gc-generation", method="gc", overrides={"ga.consumption": "generation"})
-    ],
-    seeds=2,
-    preset="smoke",
-    overrides={
-        "epochs": 2,
-        "steps_per_epoch": 10_000,
-        "agent.backend": "sbx",
-        "agent.net_arch": [64, 64],
-        "agent.train_freq": 8,
-        "agent.gradient_steps": 8,
-        "agent.learning_starts": 1000,
-        "agent.batch_size": 256,
-        "test_set_size": 100,
-        "validation_set_size": 0,
-        "final_test_set_size": 0,
-        "render_failures": 0,
-        "ga.population_size": 100,
-        "ga.curriculum_size": 100,
-        "env.max_episode_steps": 400,
-    },
-)
+SPEC_FILE = Path(__file__).with_suffix(".toml")
 
 
-def timed(workers: int, root: Path, tracking_uri: str | None) -> tuple[float, float, list[dict]]:
-    """Wall seconds of the grid, the seconds its runs' epochs took (GA + training +
-    evaluation, summed over runs), and its table rows."""
-    os.environ["MLFLOW_TRACKING_URI"] = tracking_uri or f"sqlite:///{root / 'mlflow.db'}"
+def spec(epochs: int) -> CompareConfig:
+    data = tomllib.loads(SPEC_FILE.read_text())
+    data["overrides"]["epochs"] = epochs
+    return CompareConfig.model_validate(data)
+
+
+def timed(
+    workers: int, epochs: int, root: Path, tracking_uri: str | None
+) -> tuple[float, float, str]:
+    """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds its
+    runs' epochs took (GA + training + evaluation, summed over runs), and its table."""
+    env = {
+        **os.environ,
+        "MLFLOW_TRACKING_URI": tracking_uri or f"sqlite:///{root / 'mlflow.db'}",
+        "PREFECT_HOME": str(root / "prefect"),
+    }
+    command = [
+        sys.executable, "-m", "flows.cli", "compare", "--spec", str(SPEC_FILE),
+        "--set", f"epochs={epochs}", "--dir", str(root / "cmp"), "--workers", str(workers),
+    ]  # fmt: skip
     start = time.perf_counter()
-    summary = compare_methods(SPEC, str(root / "cmp"), workers=workers)
+    subprocess.run(command, env=env, check=True, capture_output=True)
     seconds = time.perf_counter() - start
-    epochs = sum(
+    epoch_seconds = sum(
         e.metrics()[M.EPOCH_SECONDS]
         for run_dir in sorted((root / "cmp").glob("*-seed*"))
         for e in RunStore(run_dir).read_manifest().epochs
     )
-    return seconds, epochs, [r.model_dump(exclude={"run_ids"}) for r in summary.rows]
+    table = (root / "cmp" / "results.md").read_text().replace(str(root), "ROOT")
+    return seconds, epoch_seconds, table
 
 
-def _train_commands(root: Path) -> list[list[str]]:
+def _train_commands(grid: CompareConfig, root: Path) -> list[list[str]]:
     """The grid's runs as ``gcurriculum train`` commands."""
     from flows.compare import run_configs
 
     commands = []
-    for config in run_configs(SPEC):
-        overrides = [f"{key}={value}" for key, value in _overrides(config).items()]
+    for config in run_configs(grid):
+        overrides = [f"{key}={value}" for key, value in _overrides(grid, config).items()]
         command = [
             sys.executable, "-m", "flows.cli", "train", "--method", config.method,
             "--preset", "smoke", "--seed", str(config.seed), "--no-register",
@@ -97,24 +92,24 @@ def _train_commands(root: Path) -> list[list[str]]:
     return commands
 
 
-def _overrides(config) -> dict[str, object]:
-    row = next(r for r in SPEC.rows() if r.label == config.name)
-    values = {**SPEC.overrides, **row.overrides}
+def _overrides(grid: CompareConfig, config) -> dict[str, object]:
+    row = next(r for r in grid.rows() if r.label == config.name)
+    values = {**grid.overrides, **row.overrides}
     if row.label != row.method:
         values["label"] = row.label
     return {k: json.dumps(v) if not isinstance(v, str) else v for k, v in values.items()}
 
 
-def independent(root: Path) -> tuple[float, float]:
+def independent(grid: CompareConfig, root: Path) -> tuple[float, float]:
     """Wall seconds of the four runs one after the other in one lane, and as two lanes of two
     side by side (each lane a shell running its two ``gcurriculum train`` one after the other)."""
-    commands = _train_commands(root / "serial")
+    commands = _train_commands(grid, root / "serial")
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{root / 'serial.db'}"}
     start = time.perf_counter()
     for command in commands:
         subprocess.run(command, env=env, check=True, capture_output=True)
     serial = time.perf_counter() - start
-    commands = _train_commands(root / "lanes")
+    commands = _train_commands(grid, root / "lanes")
     start = time.perf_counter()
     lanes = []
     for lane, pair in enumerate((commands[0::2], commands[1::2])):
@@ -177,6 +172,7 @@ def _free_port() -> int:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--epochs", type=int, default=3, help="epochs of 10 000 steps per run")
     parser.add_argument(
         "--tracking-uri",
         help="Track both grids there (e.g. the stack's MLflow server, with PREFECT_API_URL "
@@ -200,7 +196,7 @@ def main() -> None:
         "tracking server start, flow runs, imbalance)"
     )
     with tempfile.TemporaryDirectory() as tmp:
-        one_lane, two_lanes = independent(Path(tmp))
+        one_lane, two_lanes = independent(spec(args.epochs), Path(tmp))
         ceiling, grid = one_lane / two_lanes, serial / parallel
         print(
             f"independent processes: 4 runs in one lane {one_lane:.1f} s, in two lanes "
