@@ -180,8 +180,10 @@ def main() -> None:
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
-        serial, work_serial, rows_serial = timed(1, Path(one), args.tracking_uri)
-        parallel, work_parallel, rows_parallel = timed(args.workers, Path(many), args.tracking_uri)
+        serial, work_serial, rows_serial = timed(1, args.epochs, Path(one), args.tracking_uri)
+        parallel, work_parallel, rows_parallel = timed(
+            args.workers, args.epochs, Path(many), args.tracking_uri
+        )
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
     print(f"speed-up: {serial / parallel:.2f} (target >= 1.7 with 2 workers on 2 idle cores)")
     print(f"tables equal: {rows_serial == rows_parallel}")
