@@ -93,15 +93,3 @@ def single_core() -> int | None:
 def claimed_cpu() -> int | None:
     """The CPU this process claimed (None: none yet, or pinning off)."""
     return _claim[0] if _claim is not None else None
-
-
-def release() -> None:
-    """Give the claimed CPU back and unpin the process (every CPU of the machine again): for a
-    process that trains in-process and then goes on to start other training processes (a
-    benchmark timing one grid after another), which would otherwise find its CPU taken."""
-    global _claim
-    if _claim is None:
-        return
-    _claim[1].close()  # closing the lock file drops the flock
-    _claim = None
-    _pin_threads(set(machine_cpus()))

@@ -57,32 +57,3 @@ def test_pinning_can_be_turned_off() -> None:
         [sys.executable, "-c", CLAIM], input="\n", capture_output=True, text=True, env=env
     )
     assert out.returncode == 0 and out.stdout.startswith("None ")
-
-
-RELEASE = """
-import os, sys
-from gc_lib.system.threads import claimed_cpu, machine_cpus, release, single_core
-first = single_core()
-release()
-print(first, claimed_cpu(), sorted(os.sched_getaffinity(0)) == machine_cpus(), flush=True)
-sys.stdin.readline()
-"""
-
-
-@pytest.mark.skipif(len(MACHINE) < 2, reason="needs two CPUs")
-def test_a_released_cpu_is_claimed_by_the_next_process(tmp_path: Path) -> None:
-    env = {**os.environ, "TMPDIR": str(tmp_path)}
-    releaser = subprocess.Popen(
-        [sys.executable, "-c", RELEASE], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-        text=True, env=env,
-    )  # fmt: skip
-    try:
-        first, now, unpinned = releaser.stdout.readline().split()
-        assert (first, now, unpinned) == (str(MACHINE[0]), "None", "True")
-        # while the releaser still runs, a new process gets the CPU it gave back
-        out = subprocess.run(
-            [sys.executable, "-c", CLAIM], input="\n", capture_output=True, text=True, env=env
-        )
-        assert out.stdout.split(" ", 1)[0] == str(MACHINE[0])
-    finally:
-        releaser.communicate("\n", timeout=60)
