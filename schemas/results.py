@@ -194,6 +194,12 @@ class RunManifest(_Record):
         description="The MLflow tracking URI the run logs to (resume uses it when "
         "MLFLOW_TRACKING_URI is not set, e.g. from another working directory).",
     )
+    code_versions: list[str] = Field(
+        default_factory=list,
+        description="The code that wrote this run (`gc_lib.system.code_version`): the version "
+        "that created it, then each other version a resume ran with, in order; a run made "
+        "before this field existed has none, and 'unrecorded' first once resumed.",
+    )
     epochs: list[EpochRecord] = Field(default_factory=list)
     registered_model: str | None = Field(None, description="models:/name/version once finished.")
     final_test: FinalTest | None = Field(

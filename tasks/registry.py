@@ -20,7 +20,6 @@ import hashlib
 import importlib.metadata
 import json
 import logging
-import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ from mlflow.models import infer_signature
 from gc_lib.benchmarks.options import env_kwargs_of_record, env_record
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import POLICY_FILE, load_policy_file
+from gc_lib.system.code_version import code_version
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name
 from tasks.tracking import client, tracking_uri
@@ -66,30 +66,6 @@ def _existing_version(name: str, run_id: str, epoch: int) -> ModelVersion | None
         return None
     same = [v for v in versions if v.tags.get("epoch") == str(epoch)]
     return same[0] if same else None
-
-
-def code_version() -> str:
-    """The git commit of the code that runs (``+dirty`` with uncommitted changes), or the
-    package version where the code is not a git checkout."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        commit = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=10,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=10,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return f"package genetic-curriculum {importlib.metadata.version('genetic-curriculum')}"
-    return commit + ("+dirty" if dirty else "")
 
 
 def config_hash(config: RunConfig) -> str:

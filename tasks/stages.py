@@ -24,6 +24,7 @@ from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import held_out_scenarios
 from gc_lib.rl.training import warm_start_checkpoint, warm_start_source
+from gc_lib.system.code_version import code_version
 from gc_lib.system.threads import single_core
 from schemas import Curriculum
 from schemas.config import RunConfig
@@ -69,11 +70,15 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
     manifest = store.read_manifest()
     if manifest.config.model_copy(update={"epochs": config.epochs}) != config:
         raise ResumeMismatch(f"{store.root} holds a run with a different configuration")
-    if manifest.config.epochs != config.epochs:
+    version = code_version()
+    new_code = manifest.code_versions[-1:] != [version]
+    if new_code:
+        manifest.code_versions = [*(manifest.code_versions or [tracking.UNRECORDED]), version]
+    if new_code or manifest.config.epochs != config.epochs:
         manifest.config = config
         store.write_manifest(manifest)
     store.verify_checkpoint(manifest.last_epoch)
-    tracking.reopen_run(manifest.mlflow_run_id)
+    tracking.reopen_run(manifest.mlflow_run_id, manifest.code_versions)
     tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
     get_run_logger().info(
         "resuming %s after epoch %d/%d (MLflow run %s)",
@@ -113,13 +118,15 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
         )
     else:
         method.initial_checkpoint(config, store.epoch_dir(0))
-    run_id = tracking.start_run(config, store.root)
+    versions = [code_version()]
+    run_id = tracking.start_run(config, store.root, versions)
     store.write_manifest(
         RunManifest(
             config=config,
             mlflow_run_id=run_id,
             experiment_name=experiment_name(config.benchmark),
             tracking_uri=tracking.tracking_uri(),
+            code_versions=versions,
         )
     )
     logger.info("run directory %s, MLflow run %s", store.root, run_id)

@@ -75,8 +75,16 @@ def _experiment_id(mlflow_client: MlflowClient, benchmark: str) -> str:
     return experiment_id(mlflow_client, experiment_name(benchmark))
 
 
-def start_run(config: RunConfig, run_dir: Path) -> str:
-    """Create the MLflow run of a training, with every config field as a param."""
+CODE_VERSION_TAG = "code_version"
+"""The run's tag naming the code that wrote it: its manifest's versions, comma-separated."""
+
+UNRECORDED = "unrecorded"
+"""Stands for the code of a run made before manifests recorded it."""
+
+
+def start_run(config: RunConfig, run_dir: Path, code_versions: list[str]) -> str:
+    """Create the MLflow run of a training, with every config field as a param and the code
+    that writes it as the tag `CODE_VERSION_TAG`."""
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, config.benchmark)
     run = mlflow_client.create_run(
@@ -89,6 +97,7 @@ def start_run(config: RunConfig, run_dir: Path) -> str:
             "seed": str(config.seed),
             "preset": config.preset,
             "run_dir": str(run_dir.resolve()),
+            CODE_VERSION_TAG: ", ".join(code_versions) or UNRECORDED,
         },
     )
     params = [Param(key, value) for key, value in config.flat_params().items()]
@@ -105,9 +114,13 @@ def link_rollback(old_run_id: str, new_run_id: str, epoch: int) -> None:
     mlflow_client.set_terminated(old_run_id, status="KILLED")
 
 
-def reopen_run(run_id: str) -> None:
-    """Mark a resumed run as running again."""
-    client().update_run(run_id, status="RUNNING")
+def reopen_run(run_id: str, code_versions: list[str]) -> None:
+    """Mark a resumed run as running again, its ``code_version`` tag updated to every code
+    version that has written it."""
+    mlflow_client = client()
+    mlflow_client.update_run(run_id, status="RUNNING")
+    if code_versions:
+        mlflow_client.set_tag(run_id, CODE_VERSION_TAG, ", ".join(code_versions))
 
 
 EPOCH_MARKER = M.FAILURE_RATE

@@ -1,2 +1,3 @@
 """What the rest of gc_lib stands on, about the machine rather than the algorithm: files written
-atomically (`durable`) and one CPU core per training process (`threads`)."""
+atomically (`durable`), one CPU core per training process (`threads`) and the code version
+runs record (`code_version`)."""

@@ -18,6 +18,7 @@ from gc_lib.benchmarks import make_env
 from gc_lib.genome.seeding import VALIDATION_SEED_BASE
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
+from gc_lib.system.code_version import code_version
 from schemas import Curriculum
 from schemas import metrics as M
 from schemas.presets import build_config
@@ -175,8 +176,15 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     one = build_config("lunar-lander", "smoke", method="base", overrides={"epochs": 1})
     first = genetic_curriculum(one, run_dir, register_model=False)
     store = RunStore(run_dir)
-    epoch_one = store.read_manifest().epochs[0]
+    manifest = store.read_manifest()
+    epoch_one = manifest.epochs[0]
     assert epoch_one.ga.iterations == 0  # base trains on random scenarios, no GA
+    client = MlflowClient(tracking_uri())
+    assert manifest.code_versions == [code_version()]
+    assert client.get_run(first.mlflow_run_id).data.tags["code_version"] == code_version()
+    # as if made before manifests named their code: the resume says so, then adds its own
+    manifest.code_versions = []
+    store.write_manifest(manifest)
 
     # leftovers of an interrupted epoch 2 (a half-written curriculum) are redone, not trusted
     store.epoch_dir(2).mkdir(parents=True)
@@ -186,7 +194,9 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     second = genetic_curriculum(two, run_dir, register_model=False)
     assert second.mlflow_run_id == first.mlflow_run_id
     assert second.epochs[0] == epoch_one
-    client = MlflowClient(tracking_uri())
+    assert store.read_manifest().code_versions == ["unrecorded", code_version()]
+    tags = client.get_run(first.mlflow_run_id).data.tags
+    assert tags["code_version"] == f"unrecorded, {code_version()}"
     assert [s for s, _ in _history(client, first.mlflow_run_id, M.FAILURE_RATE)] == [1, 2]
     assert client.get_run(first.mlflow_run_id).info.status == "FINISHED"
     json.loads(store.curriculum_path(2).read_text())  # rewritten whole
