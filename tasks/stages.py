@@ -110,12 +110,8 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
             held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
         )
     if start is not None:
-        with_buffer = warm_start_checkpoint(config, start, store.epoch_dir(0))
-        logger.info(
-            "warm start from %s (%s)",
-            start,
-            "policy, optimisers and replay buffer" if with_buffer else "policy and optimisers",
-        )
+        carried = warm_start_checkpoint(config, start, store.epoch_dir(0))
+        logger.info("warm start from %s (%s)", start, carried)
     else:
         method.initial_checkpoint(config, store.epoch_dir(0))
     versions = [code_version()]

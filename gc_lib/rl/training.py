@@ -114,16 +114,51 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
     return source
 
 
-def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> bool:
+def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> str:
     """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of the
-    checkpoint ``source``, and its replay buffer when it kept one. Returns whether it did."""
+    checkpoint ``source`` with its replay buffer, or, where it kept none (a run keeps only its
+    last epoch's), a buffer refilled by `refill_buffer` with ``agent.learning_starts`` steps of
+    the policy itself on random scenarios. Returns what it carried over, for the log."""
     warm_start_source(config, source)
-    model = load_agent(config.agent, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():
-        model.load_replay_buffer(buffer)
+        model = load_agent(config.agent, source, with_buffer=True)
+        carried = "policy, optimisers and replay buffer"
+    else:
+        env = epoch_zero_env(config)
+        model = load_agent(config.agent, source, DummyVecEnv([lambda: env]))
+        refill_buffer(model, config.agent.learning_starts, agent_seed(config.seed, 0))
+        carried = (
+            f"policy and optimisers; no replay buffer kept, refilled with "
+            f"{config.agent.learning_starts} steps of the policy"
+        )
     save_checkpoint(model, directory, with_buffer=True)
-    return buffer.exists()
+    return carried
+
+
+def refill_buffer(model: OffPolicyAlgorithm, steps: int, seed: int) -> None:
+    """Fill the empty replay buffer of a loaded agent with ``steps`` env steps of its own
+    (stochastic) policy, without updating it.
+
+    Training a converged policy on a nearly empty buffer undoes it: its step counter is past
+    ``learning_starts``, so updates would start on the first transitions. (Measured: a
+    LunarLander policy at 3.0 % test failures, continued without its buffer, was at 100 % and
+    29.5 % after one more epoch in two runs; `docs/results.md`, "Paired re-training".)
+    """
+    model.set_random_seed(seed)
+    learning_starts = model.learning_starts
+    stock = model._sample_action
+
+    def own_policy(_: int, action_noise: Any = None, n_envs: int = 1) -> Any:
+        return stock(0, action_noise, n_envs)  # past learning_starts: the policy acts
+
+    model.learning_starts = model.num_timesteps + steps  # no update within these steps
+    model._sample_action = own_policy  # type: ignore[method-assign]
+    try:
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    finally:
+        del model._sample_action
+        model.learning_starts = learning_starts
 
 
 def learn_steps(

@@ -12,7 +12,7 @@ from gc_lib.benchmarks import make_env
 from gc_lib.genome.distance import genetic_distance
 from gc_lib.methods.method import training_schedule
 from gc_lib.methods.registry import get_method
-from gc_lib.rl.agents import load_agent
+from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, load_agent
 from gc_lib.rl.interface import CurriculumRequest
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import ScenarioSampler
@@ -22,7 +22,7 @@ from gc_lib.rl.schedules import (
     RandomSchedule,
     ScheduledScenarios,
 )
-from gc_lib.rl.training import initial_checkpoint, train_epoch
+from gc_lib.rl.training import initial_checkpoint, train_epoch, warm_start_checkpoint
 from schemas import Genome
 from schemas.config import RunConfig
 from schemas.presets import build_config
@@ -228,3 +228,27 @@ def test_heuristic_warmup_fills_the_buffer_with_the_controllers_actions(tmp_path
     )
     with pytest.raises(ValueError, match=r"agent.warmup_actions: hopper has no hand-written"):
         build_config("hopper", "smoke", overrides={"agent.warmup_actions": "heuristic"})
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_warm_start_without_a_buffer_refills_it_before_any_update(tmp_path, backend) -> None:
+    config = build_config(
+        "lunar-lander", "smoke", overrides={"steps_per_epoch": 250, "agent.backend": backend}
+    )
+    curriculum = [ScenarioSampler("lunar-lander").random(np.random.default_rng(4))]
+    initial_checkpoint(config, tmp_path / "0")
+    train_epoch(config, 1, CurriculumSchedule(curriculum), tmp_path / "0", tmp_path / "1")
+    (tmp_path / "1" / f"{POLICY}{BUFFER_SUFFIX}").unlink()  # as a selected, not last, epoch
+    source = load_agent(config.agent, tmp_path / "1")
+
+    carried = warm_start_checkpoint(config, tmp_path / "1", tmp_path / "start")
+    assert carried == (
+        "policy and optimisers; no replay buffer kept, refilled with 100 steps of the policy"
+    )
+    start = load_agent(config.agent, tmp_path / "start", with_buffer=True)
+    assert start.replay_buffer.size() == config.agent.learning_starts == 100
+    assert start.num_timesteps == source.num_timesteps + 100 == 350
+    assert start.learning_starts == 100  # the refill's own threshold is not saved
+    assert same_weights(start, source) and optimiser_steps(start) == optimiser_steps(source) == 150
+    train_epoch(config, 2, CurriculumSchedule(curriculum), tmp_path / "start", tmp_path / "2")
+    assert optimiser_steps(load_agent(config.agent, tmp_path / "2")) == 150 + 250
