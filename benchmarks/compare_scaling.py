@@ -10,6 +10,8 @@ what two independent processes reach on the same machine in the same run.
 2. The ceiling: the same work as two independent ``gcurriculum train`` processes (two runs of
    the grid each, one after the other), side by side, against the four runs one after the
    other: the speed-up two processes reach with nothing between them.
+   Where the CPU of the parallel grid went: every process of its tree, by part (workers,
+   Prefect server, MLflow server, the compare process), against what the cores had.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
 
@@ -31,8 +33,10 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 from gc_lib.results.run_store import RunStore
@@ -50,9 +54,10 @@ def spec(epochs: int) -> CompareConfig:
 
 def timed(
     workers: int, epochs: int, root: Path, tracking_uri: str | None
-) -> tuple[float, float, str]:
+) -> tuple[float, float, str, dict[str, float]]:
     """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds its
-    runs' epochs took (GA + training + evaluation, summed over runs), and its table."""
+    runs' epochs took (GA + training + evaluation, summed over runs), its table, and the CPU
+    seconds of its process tree by part (`CpuMeter`)."""
     env = {
         **os.environ,
         "MLFLOW_TRACKING_URI": tracking_uri or f"sqlite:///{root / 'mlflow.db'}",
@@ -63,15 +68,92 @@ def timed(
         "--set", f"epochs={epochs}", "--dir", str(root / "cmp"), "--workers", str(workers),
     ]  # fmt: skip
     start = time.perf_counter()
-    subprocess.run(command, env=env, check=True, capture_output=True)
+    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    meter = CpuMeter(process.pid)
+    meter.start()
+    _, stderr = process.communicate()
     seconds = time.perf_counter() - start
+    meter.stop()
+    if process.returncode:
+        raise RuntimeError(f"compare exited with {process.returncode}: {stderr.decode()[-2000:]}")
     epoch_seconds = sum(
         e.metrics()[M.EPOCH_SECONDS]
         for run_dir in sorted((root / "cmp").glob("*-seed*"))
         for e in RunStore(run_dir).read_manifest().epochs
     )
     table = (root / "cmp" / "results.md").read_text().replace(str(root), "ROOT")
-    return seconds, epoch_seconds, table
+    return seconds, epoch_seconds, table, meter.by_part()
+
+
+@dataclass(frozen=True)
+class Proc:
+    """A process as /proc/PID/stat and cmdline show it."""
+
+    ppid: int
+    pgrp: int
+    cpu: float  # its own user + system CPU seconds (not its children's)
+    command: str
+
+
+def processes() -> dict[int, Proc]:
+    """Every process of the machine, by PID."""
+    found, ticks = {}, os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            command = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, UnicodeDecodeError):
+            continue
+        cpu = (int(fields[11]) + int(fields[12])) / ticks
+        found[int(stat.parent.name)] = Proc(int(fields[1]), int(fields[2]), cpu, command)
+    return found
+
+
+def part(pid: int, root: int, command: str) -> str:
+    """Which part of a ``compare`` job a process of its tree is."""
+    if pid == root:
+        return "compare process (flow engine, Dask scheduler)"
+    if "mlflow" in command:
+        return "MLflow tracking server"
+    if "prefect" in command:
+        return "Prefect server"
+    if "multiprocessing" in command or "distributed" in command:
+        return "Dask workers (the runs)"
+    return "other"
+
+
+class CpuMeter(threading.Thread):
+    """Polls the CPU seconds of every process descended from ``root`` every ``every`` seconds
+    (a process that ends between two polls loses what it used since the last one)."""
+
+    def __init__(self, root: int, every: float = 0.5) -> None:
+        super().__init__(daemon=True)
+        self.root, self.every = root, every
+        self.seen: dict[int, tuple[str, float]] = {}
+        self.done = threading.Event()
+
+    def run(self) -> None:
+        while not self.done.is_set():
+            table = processes()
+            tree = {self.root}
+            grew = True
+            while grew:
+                more = {pid for pid, p in table.items() if p.ppid in tree} - tree
+                tree |= more
+                grew = bool(more)
+            for pid in tree & table.keys():
+                self.seen[pid] = (part(pid, self.root, table[pid].command), table[pid].cpu)
+            self.done.wait(self.every)
+
+    def stop(self) -> None:
+        self.done.set()
+        self.join()
+
+    def by_part(self) -> dict[str, float]:
+        totals: dict[str, float] = {}
+        for name, cpu in self.seen.values():
+            totals[name] = totals.get(name, 0.0) + cpu
+        return dict(sorted(totals.items(), key=lambda item: -item[1]))
 
 
 def _train_commands(grid: CompareConfig, root: Path) -> list[list[str]]:
@@ -149,18 +231,10 @@ def idle_cpu(root: Path, job_execution: bool, seconds: float = 30.0) -> float:
         server.wait(timeout=60)
 
 
-def _tree_cpu(pid: int) -> float:
-    """User + system CPU seconds of the process group ``pid`` leads (the server and the
-    processes it started: it runs in a session of its own), from /proc."""
-    total, ticks = 0.0, os.sysconf("SC_CLK_TCK")
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pid:  # its process group
-            total += (int(fields[11]) + int(fields[12])) / ticks
-    return total
+def _tree_cpu(pgrp: int) -> float:
+    """User + system CPU seconds of the process group ``pgrp`` (a server started in a session
+    of its own, and the processes it started)."""
+    return sum(p.cpu for p in processes().values() if p.pgrp == pgrp)
 
 
 def _free_port() -> int:
@@ -180,12 +254,12 @@ def main() -> None:
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
-        serial, work_serial, rows_serial = timed(1, args.epochs, Path(one), args.tracking_uri)
-        parallel, work_parallel, rows_parallel = timed(
+        serial, work_serial, rows_serial, _ = timed(1, args.epochs, Path(one), args.tracking_uri)
+        parallel, work_parallel, rows_parallel, cpu = timed(
             args.workers, args.epochs, Path(many), args.tracking_uri
         )
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
-    print(f"speed-up: {serial / parallel:.2f} (target >= 1.7 with 2 workers on 2 idle cores)")
+    print(f"speed-up: {serial / parallel:.2f} (target >= 1.8 with 2 workers on 2 idle cores)")
     print(f"tables equal: {rows_serial == rows_parallel}")
     # where the rest goes: runs slowed down by running side by side, and fixed costs
     print(
@@ -196,6 +270,14 @@ def main() -> None:
         f"not in epochs: {serial - work_serial:.1f} s (1 worker), "
         f"{parallel - work_parallel / args.workers:.1f} s ({args.workers} workers: cluster and "
         "tracking server start, flow runs, imbalance)"
+    )
+    cores = os.cpu_count() or 1
+    available = cores * parallel
+    print(
+        f"CPU seconds of the {args.workers}-worker job's processes ({cores} cores x "
+        f"{parallel:.1f} s = {available:.1f} s): "
+        + ", ".join(f"{name} {cpu:.1f}" for name, cpu in cpu.items())
+        + f"; unused {available - sum(cpu.values()):.1f}"
     )
     with tempfile.TemporaryDirectory() as tmp:
         one_lane, two_lanes = independent(spec(args.epochs), Path(tmp))
