@@ -6,12 +6,12 @@ what two independent processes reach on the same machine in the same run.
    epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in a fresh
    directory, as a user runs it: ``--workers 1`` (one after the other) and ``--workers 2`` (a
    local Dask cluster of two single-threaded processes; a local MLflow tracking server takes
-   the writes). The two tables must be equal.
+   the writes). The two tables must be equal. Where the CPU of the parallel grid went:
+   every process of its tree, by part (workers, Prefect server, MLflow server, the compare
+   process), against what the cores had.
 2. The ceiling: the same work as two independent ``gcurriculum train`` processes (two runs of
    the grid each, one after the other), side by side, against the four runs one after the
    other: the speed-up two processes reach with nothing between them.
-   Where the CPU of the parallel grid went: every process of its tree, by part (workers,
-   Prefect server, MLflow server, the compare process), against what the cores had.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
 
