@@ -116,18 +116,21 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
 
 def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> str:
     """Epoch 0 of a warm-started run: the policy (networks, optimisers, step counter) of the
-    checkpoint ``source`` with its replay buffer, or, where it kept none (a run keeps only its
-    last epoch's), a buffer refilled by `refill_buffer` with ``agent.learning_starts`` steps of
-    the policy itself on random scenarios. Returns what it carried over, for the log."""
+    checkpoint ``source`` with its replay buffer, or, where it kept none (a run keeps its
+    newest two epochs' only), a buffer refilled by `refill_buffer` with
+    ``agent.learning_starts`` steps of the policy itself on random scenarios of the benchmark.
+    Returns what it carried over, for the log."""
     warm_start_source(config, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():
         model = load_agent(config.agent, source, with_buffer=True)
         carried = "policy, optimisers and replay buffer"
     else:
-        env = epoch_zero_env(config)
+        seed = agent_seed(config.seed, 0)
+        schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(seed))
+        env = scheduled_env(config, schedule)
         model = load_agent(config.agent, source, DummyVecEnv([lambda: env]))
-        refill_buffer(model, config.agent.learning_starts, agent_seed(config.seed, 0))
+        refill_buffer(model, config.agent.learning_starts, seed)
         carried = (
             f"policy and optimisers; no replay buffer kept, refilled with "
             f"{config.agent.learning_starts} steps of the policy"
@@ -140,10 +143,10 @@ def refill_buffer(model: OffPolicyAlgorithm, steps: int, seed: int) -> None:
     """Fill the empty replay buffer of a loaded agent with ``steps`` env steps of its own
     (stochastic) policy, without updating it.
 
-    Training a converged policy on a nearly empty buffer undoes it: its step counter is past
-    ``learning_starts``, so updates would start on the first transitions. (Measured: a
+    A trained agent's step counter is past ``learning_starts``, so without this its updates
+    would start on the first few transitions, which can undo what it learned (measured: a
     LunarLander policy at 3.0 % test failures, continued without its buffer, was at 100 % and
-    29.5 % after one more epoch in two runs; `docs/results.md`, "Paired re-training".)
+    29.5 % after one epoch in two runs; docs/results/lunar-lander-paired/empty-buffer).
     """
     model.set_random_seed(seed)
     learning_starts = model.learning_starts
