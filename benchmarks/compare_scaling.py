@@ -18,7 +18,7 @@ what two independent processes reach on the same machine in the same run.
 Each step runs in processes of its own (an earlier version trained the one-worker grid inside
 this script, whose claimed CPU and pinned Prefect server then slowed every later step).
 
-    python benchmarks/compare_scaling.py [--workers 2] [--epochs 3]
+    python benchmarks/compare_scaling.py [--workers 2] [--epochs 3] [--logs DIR]
     set -a; . .stack/stack.env; set +a                  # on the stack (gcurriculum stack up)
     python benchmarks/compare_scaling.py --tracking-uri "$MLFLOW_TRACKING_URI"
 """
@@ -53,11 +53,11 @@ def spec(epochs: int) -> CompareConfig:
 
 
 def timed(
-    workers: int, epochs: int, root: Path, tracking_uri: str | None
+    workers: int, epochs: int, root: Path, tracking_uri: str | None, logs: Path | None = None
 ) -> tuple[float, float, str, dict[str, float]]:
     """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds its
     runs' epochs took (GA + training + evaluation, summed over runs), its table, and the CPU
-    seconds of its process tree by part (`CpuMeter`)."""
+    seconds of its process tree by part (`CpuMeter`). ``logs``: keep its log there."""
     env = {
         **os.environ,
         "MLFLOW_TRACKING_URI": tracking_uri or f"sqlite:///{root / 'mlflow.db'}",
@@ -74,6 +74,9 @@ def timed(
     _, stderr = process.communicate()
     seconds = time.perf_counter() - start
     meter.stop()
+    if logs is not None:
+        logs.mkdir(parents=True, exist_ok=True)
+        (logs / f"compare-{workers}-workers.log").write_bytes(stderr)
     if process.returncode:
         raise RuntimeError(f"compare exited with {process.returncode}: {stderr.decode()[-2000:]}")
     epoch_seconds = sum(
@@ -252,11 +255,14 @@ def main() -> None:
         help="Track both grids there (e.g. the stack's MLflow server, with PREFECT_API_URL "
         "at its Prefect server); default: a fresh SQLite store per grid.",
     )
+    parser.add_argument("--logs", type=Path, help="Keep each grid's compare log here.")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
-        serial, work_serial, rows_serial, _ = timed(1, args.epochs, Path(one), args.tracking_uri)
+        serial, work_serial, rows_serial, _ = timed(
+            1, args.epochs, Path(one), args.tracking_uri, args.logs
+        )
         parallel, work_parallel, rows_parallel, cpu = timed(
-            args.workers, args.epochs, Path(many), args.tracking_uri
+            args.workers, args.epochs, Path(many), args.tracking_uri, args.logs
         )
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
     print(f"speed-up: {serial / parallel:.2f} (target >= 1.8 with 2 workers on 2 idle cores)")
