@@ -4,11 +4,14 @@ An experiment folder under ``docs/results/`` that holds a ``spec.toml``, a ``run
 records (written by ``gcurriculum report --keep``) and a ``results.md`` must give back exactly
 that ``results.md`` when ``gcurriculum report --spec ... --records .../runs`` runs on a clean
 clone: the published tables come from the repository alone, and a record that is missing, doubled
-or of another config fails here (the pooling refuses it).
+or of another config fails here (the pooling refuses it). A script committed beside the table
+it prints (``<name>.py`` and ``<name>.md``) must print that table again.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -48,3 +51,19 @@ def test_the_report_is_rebuilt_from_its_records(
     assert result.exit_code == 0, result.output
     rebuilt = (tmp_path / "results.md").read_text()
     assert rebuilt == (folder / "results.md").read_text()
+
+
+SCRIPTS = sorted(
+    p.relative_to(ROOT)
+    for p in (ROOT / "docs" / "results").glob("*/*.py")
+    if p.with_suffix(".md").is_file()
+)
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=str)
+def test_a_committed_script_prints_its_committed_table(script: Path) -> None:
+    """``docs/results/<folder>/<name>.py`` beside a ``<name>.md`` prints exactly that file."""
+    printed = subprocess.run(
+        [sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    assert printed == (ROOT / script).with_suffix(".md").read_text()
