@@ -86,7 +86,7 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         second = run_deployment("retrain/retrain", parameters=params, timeout=0)
         seen: set[tuple[str, str]] = set()
         with get_client(sync_client=True) as client:
-            for _ in range(120):
+            for _ in range(450):  # up to 15 min: a loaded 2-core machine, two smoke retrains
                 a, b = (client.read_flow_run(r.id).state for r in (first, second))
                 seen.add((a.name, b.name))
                 if a.is_final() and b.is_final():
