@@ -1,6 +1,7 @@
 """Scaling of `gcurriculum compare` on Prefect's Dask task runner: one worker vs two, against
 what two independent processes reach on the same machine in the same run.
 
+0. The bare cores: two pure-Python busy loops side by side against one alone.
 1. The grid of ``benchmarks/compare_scaling.toml`` (4 runs: base and gc-generation, seeds 0 and
    1, LunarLander with engine failures, SBX SAC [64, 64] with 8 fused updates, ``--epochs``
    epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in a fresh
@@ -240,6 +241,25 @@ def _tree_cpu(pgrp: int) -> float:
     return sum(p.cpu for p in processes().values() if p.pgrp == pgrp)
 
 
+BUSY_LOOP = "n = 0\nfor i in range(60_000_000):\n    n += i\n"
+"""Pure Python, no memory traffic to speak of: what two processes reach on the bare cores."""
+
+
+def raw_ceiling() -> float:
+    """Speed-up of two single-threaded busy-loop processes side by side over one alone (2.0
+    on two independent cores; about 1.6 where two vCPUs are hyper-threads of one core)."""
+
+    def run(copies: int) -> float:
+        start = time.perf_counter()
+        loops = [subprocess.Popen([sys.executable, "-c", BUSY_LOOP]) for _ in range(copies)]
+        for loop in loops:
+            assert loop.wait() == 0
+        return time.perf_counter() - start
+
+    one = run(1)
+    return 2 * one / run(2)
+
+
 def _free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
@@ -257,6 +277,7 @@ def main() -> None:
     )
     parser.add_argument("--logs", type=Path, help="Keep each grid's compare log here.")
     args = parser.parse_args()
+    print(f"bare cores: two busy-loop processes {raw_ceiling():.2f}x one")
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
         serial, work_serial, rows_serial, _ = timed(
             1, args.epochs, Path(one), args.tracking_uri, args.logs
