@@ -78,7 +78,9 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
         manifest.config = config
         store.write_manifest(manifest)
     store.verify_checkpoint(manifest.last_epoch)
-    tracking.reopen_run(manifest.mlflow_run_id, manifest.code_versions)
+    tracking.reopen_run(manifest.mlflow_run_id)
+    if new_code:
+        tracking.tag_code_versions(manifest.mlflow_run_id, manifest.code_versions)
     tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
     get_run_logger().info(
         "resuming %s after epoch %d/%d (MLflow run %s)",

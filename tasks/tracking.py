@@ -97,7 +97,7 @@ def start_run(config: RunConfig, run_dir: Path, code_versions: list[str]) -> str
             "seed": str(config.seed),
             "preset": config.preset,
             "run_dir": str(run_dir.resolve()),
-            CODE_VERSION_TAG: ", ".join(code_versions) or UNRECORDED,
+            CODE_VERSION_TAG: _versions_tag(code_versions),
         },
     )
     params = [Param(key, value) for key, value in config.flat_params().items()]
@@ -114,13 +114,19 @@ def link_rollback(old_run_id: str, new_run_id: str, epoch: int) -> None:
     mlflow_client.set_terminated(old_run_id, status="KILLED")
 
 
-def reopen_run(run_id: str, code_versions: list[str]) -> None:
-    """Mark a resumed run as running again, its ``code_version`` tag updated to every code
-    version that has written it."""
-    mlflow_client = client()
-    mlflow_client.update_run(run_id, status="RUNNING")
-    if code_versions:
-        mlflow_client.set_tag(run_id, CODE_VERSION_TAG, ", ".join(code_versions))
+def _versions_tag(code_versions: list[str]) -> str:
+    return ", ".join(code_versions) or UNRECORDED
+
+
+def tag_code_versions(run_id: str, code_versions: list[str]) -> None:
+    """Set the run's `CODE_VERSION_TAG` to every code version that has written it (a resume
+    with other code than the run's last)."""
+    client().set_tag(run_id, CODE_VERSION_TAG, _versions_tag(code_versions))
+
+
+def reopen_run(run_id: str) -> None:
+    """Mark a resumed run as running again."""
+    client().update_run(run_id, status="RUNNING")
 
 
 EPOCH_MARKER = M.FAILURE_RATE

@@ -11,6 +11,8 @@ than one agent build on these pieces (`gc_lib.baselines.adversarial_training`,
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +25,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.benchmarks.registry import controller
-from gc_lib.genome.seeding import agent_seed
+from gc_lib.genome.seeding import agent_seed, stream
 from gc_lib.rl.agents import (
     BUFFER_SUFFIX,
     POLICY,
@@ -126,11 +128,11 @@ def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> s
         model = load_agent(config.agent, source, with_buffer=True)
         carried = "policy, optimisers and replay buffer"
     else:
-        seed = agent_seed(config.seed, 0)
-        schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(seed))
+        # epoch 0's training stream: scenarios no epoch of the run trains on
+        schedule = RandomSchedule(ScenarioSampler(config.benchmark), stream(config.seed, "train"))
         env = scheduled_env(config, schedule)
         model = load_agent(config.agent, source, DummyVecEnv([lambda: env]))
-        refill_buffer(model, config.agent.learning_starts, seed)
+        refill_buffer(model, config.agent.learning_starts, agent_seed(config.seed, 0))
         carried = (
             f"policy and optimisers; no replay buffer kept, refilled with "
             f"{config.agent.learning_starts} steps of the policy"
@@ -156,12 +158,22 @@ def refill_buffer(model: OffPolicyAlgorithm, steps: int, seed: int) -> None:
         return stock(0, action_noise, n_envs)  # past learning_starts: the policy acts
 
     model.learning_starts = model.num_timesteps + steps  # no update within these steps
-    model._sample_action = own_policy  # type: ignore[method-assign]
     try:
-        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        with _sampling(model, own_policy):
+            model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    finally:
+        model.learning_starts = learning_starts
+
+
+@contextmanager
+def _sampling(model: OffPolicyAlgorithm, sample: Callable[..., Any]) -> Iterator[None]:
+    """``sample`` in place of SB3's ``_sample_action`` (how the model picks its actions while
+    collecting) for the block, so no checkpoint holds it."""
+    model._sample_action = sample  # type: ignore[method-assign]
+    try:
+        yield
     finally:
         del model._sample_action
-        model.learning_starts = learning_starts
 
 
 def learn_steps(
@@ -190,11 +202,8 @@ def learn_steps(
         scaled = model.policy.scale_action(np.asarray(warmup(model._last_obs)))
         return model.policy.unscale_action(scaled), scaled
 
-    model._sample_action = sample  # type: ignore[method-assign]
-    try:
+    with _sampling(model, sample):
         model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
-    finally:
-        del model._sample_action
 
 
 def warmup_policy(config: RunConfig) -> Policy | None:
