@@ -1,18 +1,20 @@
 """Where the grid of a comparison runs: Prefect's Dask task runner on a local cluster or an
 existing one (``--address``), and what an existing cluster must offer: the servers' endpoints
 and credentials handed to its workers (`endpoints`), a shared filesystem for the run
-directories (`check_shared_directory`), and servers it can reach (`check_cluster`)."""
+directories (`check_shared_directory`), and servers it can reach (`check_cluster`); a local
+cluster runs without Dask's diagnostics (`LOCAL_CLUSTER_SETTINGS`)."""
 
 from __future__ import annotations
 
 import ipaddress
 import os
 import secrets
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from urllib.parse import urlparse
 
+import dask.config
 from prefect import get_client
 from prefect_dask import DaskTaskRunner
 
@@ -101,6 +103,33 @@ def check_shared_directory(address: str, directory: Path) -> None:
             f"directory: {', '.join(blind) or 'no worker'} of the cluster at {address} cannot "
             f"see {directory.resolve()}; the runs need a filesystem all workers share"
         )
+
+
+LOCAL_CLUSTER_SETTINGS: Mapping[str, object] = {
+    # The statistical profiler samples the stack of every task's thread every 10 ms (for the
+    # dashboard's profile page): CPU taken from the run it samples.
+    "distributed.worker.profile.enabled": False,
+    # Each process's event-loop health tick, every 20 ms by default; 1 s still tells a blocked
+    # loop (warned after 3 s) from a busy one.
+    "distributed.admin.tick.interval": "1s",
+    # Resource sampling for the dashboard (500 ms) and the nannies' memory checks (100 ms).
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+"""Dask settings of a local cluster: diagnostics nobody sees here, which on two cores cost the
+runs CPU (measured with ``benchmarks/dask_overhead.py``)."""
+
+
+@contextmanager
+def local_cluster_settings(address: str | None) -> Iterator[None]:
+    """`LOCAL_CLUSTER_SETTINGS` for the scheduler, nannies and workers of a local cluster
+    started inside (its worker processes get the settings from their nannies); nothing for an
+    existing cluster (``address``), whose processes have their own configuration."""
+    if address is not None:
+        yield
+        return
+    with dask.config.set(dict(LOCAL_CLUSTER_SETTINGS)):
+        yield
 
 
 def dask_runner(workers: int, address: str | None) -> DaskTaskRunner:

@@ -28,6 +28,7 @@ from flows.cluster import (
     dask_runner,
     endpoints,
     is_local,
+    local_cluster_settings,
     workers_share_this_api,
 )
 from flows.genetic_curriculum import genetic_curriculum
@@ -226,7 +227,8 @@ def compare_methods(
     with serving(Path(directory)) if parallel else nullcontext(), shared_api:
         if parallel:
             grid = run_grid.with_options(task_runner=dask_runner(workers, address))
-            done, failed, busy = grid(configs, run_dirs)
+            with local_cluster_settings(address):
+                done, failed, busy = grid(configs, run_dirs)
         else:
             done, failed, busy = _serial(configs, run_dirs)
         for index in busy:
