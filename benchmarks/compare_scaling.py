@@ -1,7 +1,8 @@
 """Scaling of `gcurriculum compare` on Prefect's Dask task runner: one worker vs two, against
 what two independent processes reach on the same machine in the same run.
 
-0. The bare cores: two pure-Python busy loops side by side against one alone.
+0. The bare cores: two pure-Python busy loops side by side against one alone; then two bare
+   trainings (``training_throughput.py``'s demo case, no Prefect, MLflow or Dask) against one.
 1. The grid of ``benchmarks/compare_scaling.toml`` (4 runs: base and gc-generation, seeds 0 and
    1, LunarLander with engine failures, SBX SAC [64, 64] with 8 fused updates, ``--epochs``
    epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in a fresh
@@ -10,9 +11,10 @@ what two independent processes reach on the same machine in the same run.
    the writes). The two tables must be equal. Where the CPU of the parallel grid went:
    every process of its tree, by part (workers, Prefect server, MLflow server, the compare
    process), against what the cores had.
-2. The ceiling: the same work as two independent ``gcurriculum train`` processes (two runs of
-   the grid each, one after the other), side by side, against the four runs one after the
-   other: the speed-up two processes reach with nothing between them.
+2. The ceiling: the same work as two independent ``gcurriculum train`` lanes side by side
+   (each a shell running its runs one after the other, the runs split as evenly as the
+   1-worker grid's run seconds allow), against the four runs one after the other: the speed-up
+   two processes reach with nothing between them.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
 
@@ -55,10 +57,10 @@ def spec(epochs: int) -> CompareConfig:
 
 def timed(
     workers: int, epochs: int, root: Path, tracking_uri: str | None, logs: Path | None = None
-) -> tuple[float, float, str, dict[str, float]]:
-    """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds its
-    runs' epochs took (GA + training + evaluation, summed over runs), its table, and the CPU
-    seconds of its process tree by part (`CpuMeter`). ``logs``: keep its log there."""
+) -> tuple[float, dict[str, float], str, dict[str, float]]:
+    """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds each
+    run's epochs took (GA + training + evaluation; by run directory name), its table, and the
+    CPU seconds of its process tree by part (`CpuMeter`). ``logs``: keep its log there."""
     env = {
         **os.environ,
         "MLFLOW_TRACKING_URI": tracking_uri or f"sqlite:///{root / 'mlflow.db'}",
@@ -80,13 +82,31 @@ def timed(
         (logs / f"compare-{workers}-workers.log").write_bytes(stderr)
     if process.returncode:
         raise RuntimeError(f"compare exited with {process.returncode}: {stderr.decode()[-2000:]}")
-    epoch_seconds = sum(
-        e.metrics()[M.EPOCH_SECONDS]
-        for run_dir in sorted((root / "cmp").glob("*-seed*"))
-        for e in RunStore(run_dir).read_manifest().epochs
-    )
+    epoch_seconds = run_seconds(root / "cmp")
     table = (root / "cmp" / "results.md").read_text().replace(str(root), "ROOT")
     return seconds, epoch_seconds, table, meter.by_part()
+
+
+def run_seconds(directory: Path) -> dict[str, float]:
+    """The seconds each run under ``directory`` spent in its epochs, by run directory name."""
+    return {
+        run_dir.name: sum(
+            e.metrics()[M.EPOCH_SECONDS] for e in RunStore(run_dir).read_manifest().epochs
+        )
+        for run_dir in sorted(directory.glob("*-seed*"))
+    }
+
+
+def balanced_lanes(seconds: dict[str, float], lanes: int = 2) -> list[list[str]]:
+    """The runs split into ``lanes`` as evenly as their ``seconds`` allow (longest first,
+    each to the lane with least so far: exact for four runs on two lanes)."""
+    split: list[list[str]] = [[] for _ in range(lanes)]
+    totals = [0.0] * lanes
+    for name in sorted(seconds, key=lambda n: -seconds[n]):
+        lane = totals.index(min(totals))
+        split[lane].append(name)
+        totals[lane] += seconds[name]
+    return split
 
 
 @dataclass(frozen=True)
@@ -160,11 +180,11 @@ class CpuMeter(threading.Thread):
         return dict(sorted(totals.items(), key=lambda item: -item[1]))
 
 
-def _train_commands(grid: CompareConfig, root: Path) -> list[list[str]]:
-    """The grid's runs as ``gcurriculum train`` commands."""
+def _train_commands(grid: CompareConfig, root: Path) -> dict[str, list[str]]:
+    """The grid's runs as ``gcurriculum train`` commands, by run directory name."""
     from flows.compare import run_configs
 
-    commands = []
+    commands = {}
     for config in run_configs(grid):
         overrides = [f"{key}={value}" for key, value in _overrides(grid, config).items()]
         command = [
@@ -174,7 +194,7 @@ def _train_commands(grid: CompareConfig, root: Path) -> list[list[str]]:
         ]  # fmt: skip
         for override in overrides:
             command += ["--set", override]
-        commands.append(command)
+        commands[f"{config.name}-seed{config.seed}"] = command
     return commands
 
 
@@ -186,23 +206,26 @@ def _overrides(grid: CompareConfig, config) -> dict[str, object]:
     return {k: json.dumps(v) if not isinstance(v, str) else v for k, v in values.items()}
 
 
-def independent(grid: CompareConfig, root: Path) -> tuple[float, float]:
-    """Wall seconds of the four runs one after the other in one lane, and as two lanes of two
-    side by side (each lane a shell running its two ``gcurriculum train`` one after the other)."""
+def independent(
+    grid: CompareConfig, root: Path, lanes: list[list[str]]
+) -> tuple[float, float, dict[str, float], dict[str, float]]:
+    """The grid's runs as independent ``gcurriculum train`` processes: wall seconds one after
+    the other in one lane, and as the two ``lanes`` side by side (each a shell running its
+    runs one after the other); and each run's epoch seconds in both."""
     commands = _train_commands(grid, root / "serial")
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{root / 'serial.db'}"}
     start = time.perf_counter()
-    for command in commands:
+    for command in commands.values():
         subprocess.run(command, env=env, check=True, capture_output=True)
     serial = time.perf_counter() - start
     commands = _train_commands(grid, root / "lanes")
     start = time.perf_counter()
-    lanes = []
-    for lane, pair in enumerate((commands[0::2], commands[1::2])):
+    processes = []
+    for lane, names in enumerate(lanes):
         lane_env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{root / f'lane{lane}.db'}",
                     "PREFECT_HOME": str(root / f"prefect-{lane}")}  # fmt: skip
-        script = " && ".join(shlex.join(c) for c in pair)
-        lanes.append(
+        script = " && ".join(shlex.join(commands[name]) for name in names)
+        processes.append(
             subprocess.Popen(
                 ["sh", "-c", script],
                 env=lane_env,
@@ -210,9 +233,10 @@ def independent(grid: CompareConfig, root: Path) -> tuple[float, float]:
                 stderr=subprocess.DEVNULL,
             )
         )
-    for process in lanes:
+    for process in processes:
         assert process.wait() == 0
-    return serial, time.perf_counter() - start
+    side_by_side = time.perf_counter() - start
+    return serial, side_by_side, run_seconds(root / "serial"), run_seconds(root / "lanes")
 
 
 def idle_cpu(root: Path, job_execution: bool, seconds: float = 30.0) -> float:
@@ -260,6 +284,25 @@ def raw_ceiling() -> float:
     return 2 * one / run(2)
 
 
+def bare_training(steps: int = 20_000) -> float:
+    """Two trainings with no orchestration around them (the demo's agent on SBX, 8 fused
+    updates, each process claiming a core: ``training_throughput.py``'s case ``lunar-64``)
+    side by side, against one alone: their mean training steps/s, as a ratio."""
+    command = [
+        sys.executable, str(Path(__file__).with_name("training_throughput.py")),
+        "--child", "lunar-64", "sbx", "8", str(steps), "project",
+    ]  # fmt: skip
+
+    def rates(copies: int) -> list[float]:
+        runs = [subprocess.Popen(command, stdout=subprocess.PIPE, text=True) for _ in range(copies)]
+        outputs = [run.communicate()[0] for run in runs]
+        assert all(run.returncode == 0 for run in runs)
+        return [json.loads(out.strip().splitlines()[-1])["steps_per_second"] for out in outputs]
+
+    alone = rates(1)[0]
+    return sum(rates(2)) / 2 / alone
+
+
 def _free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
@@ -278,16 +321,24 @@ def main() -> None:
     parser.add_argument("--logs", type=Path, help="Keep each grid's compare log here.")
     args = parser.parse_args()
     print(f"bare cores: two busy-loop processes {raw_ceiling():.2f}x one")
+    print(
+        "bare trainings (no Prefect, MLflow or Dask): two side by side "
+        f"{2 * bare_training():.2f}x one"
+    )
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
-        serial, work_serial, rows_serial, _ = timed(
+        serial, runs_serial, rows_serial, _ = timed(
             1, args.epochs, Path(one), args.tracking_uri, args.logs
         )
-        parallel, work_parallel, rows_parallel, cpu = timed(
+        parallel, runs_parallel, rows_parallel, cpu = timed(
             args.workers, args.epochs, Path(many), args.tracking_uri, args.logs
         )
+    work_serial, work_parallel = sum(runs_serial.values()), sum(runs_parallel.values())
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
     print(f"speed-up: {serial / parallel:.2f} (target >= 1.8 with 2 workers on 2 idle cores)")
     print(f"tables equal: {rows_serial == rows_parallel}")
+    print("run seconds (epochs; 1 worker / 2 workers): " + ", ".join(
+        f"{name} {runs_serial[name]:.1f} / {runs_parallel[name]:.1f}" for name in runs_serial
+    ))  # fmt: skip
     # where the rest goes: runs slowed down by running side by side, and fixed costs
     print(
         f"epoch seconds summed over runs: {work_serial:.1f} (1 worker), {work_parallel:.1f} "
@@ -306,13 +357,16 @@ def main() -> None:
         + ", ".join(f"{name} {cpu:.1f}" for name, cpu in cpu.items())
         + f"; unused {available - sum(cpu.values()):.1f}"
     )
+    lanes = balanced_lanes(runs_serial)
     with tempfile.TemporaryDirectory() as tmp:
-        one_lane, two_lanes = independent(spec(args.epochs), Path(tmp))
+        one_lane, two_lanes, alone, beside = independent(spec(args.epochs), Path(tmp), lanes)
         ceiling, grid = one_lane / two_lanes, serial / parallel
         print(
-            f"independent processes: 4 runs in one lane {one_lane:.1f} s, in two lanes "
-            f"{two_lanes:.1f} s: speed-up {ceiling:.2f}; the grid's {grid:.2f} is "
-            f"{100 * grid / ceiling:.0f} % of it"
+            f"independent processes, lanes {' | '.join(' + '.join(lane) for lane in lanes)} "
+            f"(as even as the 1-worker grid's run seconds allow): one lane {one_lane:.1f} s, "
+            f"two lanes {two_lanes:.1f} s: speed-up {ceiling:.2f}, each run "
+            f"{sum(beside.values()) / sum(alone.values()):.2f}x as long beside the other lane; "
+            f"the grid's {grid:.2f} is {100 * grid / ceiling:.0f} % of it"
         )
         on = idle_cpu(Path(tmp), True)
         off = idle_cpu(Path(tmp), False)

@@ -20,7 +20,7 @@ from prefect_dask import DaskTaskRunner
 
 from schemas.presets import ConfigError
 from tasks import tracking
-from tasks.tracking_server import is_sqlite
+from tasks.tracking_store import is_sqlite
 
 ENDPOINT_KEYS = (
     "PREFECT_API_URL",

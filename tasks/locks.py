@@ -12,7 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from tasks.tracking import tracking_uri
+from tasks.tracking_store import tracking_uri
 
 
 @contextmanager

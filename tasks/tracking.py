@@ -4,14 +4,14 @@ One experiment per benchmark (``gcurriculum-<benchmark>``), one run per (method,
 training. Run ids are always passed explicitly (`MlflowClient`), never through MLflow's
 thread-local active run, so tasks on any thread or worker log to the right run.
 The tracking URI is ``MLFLOW_TRACKING_URI`` when set, else SQLite ``mlflow.db`` in the
-working directory.
+working directory (`tasks.tracking_store`); a new SQLite store is created by one process at a
+time (`ready_uri`).
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -30,18 +30,31 @@ from schemas import metrics as M
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
 from schemas.results import EpochRecord, FinalTest, RunManifest
+from tasks.locks import lock
+from tasks.tracking_store import is_sqlite, tracking_uri
 
 for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
     logging.getLogger(_name).setLevel(logging.WARNING)
 
 
-def tracking_uri() -> str:
-    """``MLFLOW_TRACKING_URI`` if set, else ``sqlite:///<cwd>/mlflow.db``."""
-    return os.environ.get("MLFLOW_TRACKING_URI") or f"sqlite:///{Path.cwd() / 'mlflow.db'}"
+_READY: set[str] = set()
+
+
+def ready_uri() -> str:
+    """The tracking URI, a SQLite store created (tables and migrations) first, by one process
+    at a time: two processes that open a new SQLite store at once race in MLflow's migrations
+    and one fails ("Online migration expected to match one row ... 0 found"), as when two
+    ``gcurriculum compare`` on one directory, or two ``train``, start together."""
+    uri = tracking_uri()
+    if is_sqlite(uri) and uri not in _READY:
+        with lock("sqlite-store"):
+            MlflowClient(tracking_uri=uri).search_experiments(max_results=1)
+        _READY.add(uri)
+    return uri
 
 
 def client() -> MlflowClient:
-    return MlflowClient(tracking_uri=tracking_uri())
+    return MlflowClient(tracking_uri=ready_uri())
 
 
 EXPERIMENT_KIND = ("mlflow.experimentKind", "custom_model_development")

@@ -1,7 +1,8 @@
 """A local MLflow tracking server for the duration of a parallel job.
 
-Several processes must not write one SQLite file directly (MLflow's schema set-up and writes
-race: "table ... already exists", "database is locked"). When a job fans out over more than one
+Many processes writing one SQLite file directly wait on each other's write locks, and past
+SQLite's timeout fail with "database is locked" (a new store's creation, which raced too, is
+serialised by `tasks.tracking.ready_uri`). When a job fans out over more than one
 process and ``MLFLOW_TRACKING_URI`` is a SQLite database (the default ``mlflow.db``),
 `serving` starts ``mlflow server`` on 127.0.0.1 over that same database and artifact
 directory, points ``MLFLOW_TRACKING_URI`` at it (worker processes started afterwards inherit
@@ -20,13 +21,10 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from tasks.tracking import tracking_uri
+from tasks.tracking import ready_uri
+from tasks.tracking_store import is_sqlite
 
 STARTUP_SECONDS = 90
-
-
-def is_sqlite(uri: str) -> bool:
-    return uri.startswith("sqlite:")
 
 
 def _free_port() -> int:
@@ -54,7 +52,7 @@ def _wait_healthy(url: str, process: subprocess.Popen[bytes], log: Path) -> None
 def serving(log_dir: Path) -> Iterator[str]:
     """Yield the tracking URI to use: a local server over the SQLite store (started here and
     stopped on exit), or the configured URI unchanged when it is already a server."""
-    uri = tracking_uri()
+    uri = ready_uri()  # created here, not by the server beside a process opening it too
     if not is_sqlite(uri):
         yield uri
         return
