@@ -32,7 +32,7 @@ from flows.cluster import (
     workers_share_this_api,
 )
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.methods.registry import configure
+from gc_lib.methods.registry import configure, get_method
 from gc_lib.results.comparison_report import write_comparison
 from gc_lib.results.run_store import RunDirBusy, RunStore
 from schemas.benchmark import slug
@@ -144,17 +144,32 @@ def train_run(config: RunConfig, run_dir: str, servers: dict[str, str]) -> RunSu
     return genetic_curriculum(config, run_dir, False)
 
 
+def submission_order(configs: list[RunConfig]) -> list[int]:
+    """The order the grid's runs go to the workers (indices into ``configs``): seed by seed,
+    and within a seed the runs of methods that do more than train (`Method.trains_only`) first,
+    so the shorter runs come last and fill the workers' gaps. (In `run_configs`' order, a grid
+    of base and gc over two seeds on two workers gave one worker both base runs: its lanes
+    finished 72 s apart, docs/scaling.md.)"""
+    return sorted(
+        range(len(configs)),
+        key=lambda i: (configs[i].seed, get_method(configs[i].method).trains_only),
+    )
+
+
 @flow(name="run-grid", log_prints=False)
 def run_grid(
     configs: list[RunConfig], run_dirs: list[str]
 ) -> tuple[dict[int, RunSummary], list[FailedRun], list[int]]:
     """Every run as a task on the flow's task runner: (finished by index, failed, busy)."""
     servers = endpoints()
-    futures = [train_run.submit(c, d, servers) for c, d in zip(configs, run_dirs, strict=True)]
+    futures = {
+        i: train_run.submit(configs[i], run_dirs[i], servers) for i in submission_order(configs)
+    }
     done: dict[int, RunSummary] = {}
     failed: list[FailedRun] = []
     busy: list[int] = []
-    for index, future in enumerate(futures):
+    for index in range(len(configs)):
+        future = futures[index]
         future.wait()
         state = future.state
         if state.is_completed():

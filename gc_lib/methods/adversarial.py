@@ -26,6 +26,8 @@ RISK = "risk-sensitive agents built on SB3's PyTorch critics (gc_lib.baselines.r
 class Adversarial(Method):
     """Two agents per run: the protagonist (the reported policy) and its adversary."""
 
+    trains_only = False
+
     needs = "an adversary game (forces, turns)"
     warm_start = False
 

@@ -16,6 +16,8 @@ if TYPE_CHECKING:
 class EnvironmentSearch(Method):
     """A curriculum chosen over the encoder's fixed-length contexts (`build`), realised."""
 
+    trains_only = False
+
     needs = "a fixed-length scenario encoder"
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:

@@ -25,6 +25,8 @@ if TYPE_CHECKING:
 class GeneticCurriculum(Method):
     """A curriculum of the frozen policy's failures, found by the GA."""
 
+    trains_only = False
+
     def __init__(
         self,
         id: str,

@@ -33,6 +33,10 @@ class Method:
     """Why the method runs on the ``sb3`` backend only (None: on every backend)."""
     warm_start: bool = True
     """Whether the method can start from a single policy (``init_from``, ``retrain``)."""
+    trains_only: bool = True
+    """Whether an epoch only trains the agent, as base's does. A method that also searches
+    scenarios, trains an adversary or evolves several agents takes longer per epoch; a
+    comparison on several workers starts its runs first within each seed."""
 
     def __init__(self, id: str, summary: str) -> None:
         self.id = id

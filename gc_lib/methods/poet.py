@@ -15,6 +15,8 @@ if TYPE_CHECKING:
 class POET(Method):
     """Several agents, each on its own evolving environment."""
 
+    trains_only = False
+
     needs = "a fixed-length scenario encoder"
     warm_start = False
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from mlflow import MlflowClient
 
-from flows.compare import compare_methods
+from flows.compare import compare_methods, run_configs, submission_order
 from gc_lib.methods.registry import METHODS
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
@@ -121,3 +121,23 @@ def test_two_dask_workers_give_the_serial_table_and_a_failing_run_does_not_stop_
     assert [r.label for r in summary.rows] == ["base", "gc-generation"]
     assert len(summary.failed) == 1 and summary.failed[0].run_dir.endswith("bad-seed0")
     assert "init_from: no policy.zip in /no/such/dir" in summary.failed[0].error
+
+
+def test_workers_get_the_runs_that_do_more_than_train_first_within_each_seed() -> None:
+    """Seed by seed, and in a seed every run of a method with work beside training (a GA, an
+    adversary, several agents) before base's, the rows' order kept otherwise."""
+    assert [m.id for m in METHODS.values() if m.trains_only] == ["base"]
+    spec = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base", "gc", "rarl"],
+        variants=[Variant(label="base-big", method="base", overrides={"agent.batch_size": 64})],
+        seeds=2,
+        preset="smoke",
+    )
+    configs = run_configs(spec)
+    assert [f"{c.name}-{c.seed}" for c in configs] == [
+        "base-0", "gc-0", "rarl-0", "base-big-0", "base-1", "gc-1", "rarl-1", "base-big-1",
+    ]  # fmt: skip
+    assert [f"{configs[i].name}-{configs[i].seed}" for i in submission_order(configs)] == [
+        "gc-0", "rarl-0", "base-0", "base-big-0", "gc-1", "rarl-1", "base-1", "base-big-1",
+    ]  # fmt: skip
