@@ -166,7 +166,11 @@ class CpuMeter(threading.Thread):
                 tree |= more
                 grew = bool(more)
             for pid in tree & table.keys():
-                self.seen[pid] = (part(pid, self.root, table[pid].command), table[pid].cpu)
+                # named when first seen: a process that has exited (a zombie until reaped)
+                # has an empty command line
+                name = self.seen[pid][0] if pid in self.seen else None
+                name = name or part(pid, self.root, table[pid].command)
+                self.seen[pid] = (name, table[pid].cpu)
             self.done.wait(self.every)
 
     def stop(self) -> None:
