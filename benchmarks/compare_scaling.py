@@ -3,17 +3,17 @@ what two independent processes reach on the same machine in the same run.
 
 0. The bare cores: two pure-Python busy loops side by side against one alone; then two bare
    trainings (``training_throughput.py``'s demo case, no Prefect, MLflow or Dask) against one.
-1. The grid of ``benchmarks/compare_scaling.toml`` (4 runs: base and gc-generation, seeds 0 and
-   1, LunarLander with engine failures, SBX SAC [64, 64] with 8 fused updates, ``--epochs``
-   epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in a fresh
-   directory, as a user runs it: ``--workers 1`` (one after the other) and ``--workers 2`` (a
-   local Dask cluster of two single-threaded processes; a local MLflow tracking server takes
-   the writes). The two tables must be equal. Where the CPU of the parallel grid went:
-   every process of its tree, by part (workers, Prefect server, MLflow server, the compare
-   process), against what the cores had.
+1. The grid of ``benchmarks/compare_scaling.toml`` (base and gc-generation, seeds 0 and 1 or
+   ``--seeds``; LunarLander with engine failures, SBX SAC [64, 64] with 8 fused updates,
+   ``--epochs`` epochs of 10 000 steps) twice, each a fresh ``gcurriculum compare`` process in
+   a fresh directory, as a user runs it: ``--workers 1`` (one after the other) and
+   ``--workers 2`` (a local Dask cluster of two single-threaded processes; a local MLflow
+   tracking server takes the writes). The two tables must be equal. Where the CPU of the
+   parallel grid went: every process of its tree, by part (workers, Prefect server, MLflow
+   server, the compare process), against what the cores had.
 2. The ceiling: the same work as two independent ``gcurriculum train`` lanes side by side
    (each a shell running its runs one after the other, the runs split as evenly as the
-   1-worker grid's run seconds allow), against the four runs one after the other: the speed-up
+   1-worker grid's run seconds allow), against the runs one after the other: the speed-up
    two processes reach with nothing between them.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
@@ -21,7 +21,7 @@ what two independent processes reach on the same machine in the same run.
 Each step runs in processes of its own (an earlier version trained the one-worker grid inside
 this script, whose claimed CPU and pinned Prefect server then slowed every later step).
 
-    python benchmarks/compare_scaling.py [--workers 2] [--epochs 3] [--logs DIR]
+    python benchmarks/compare_scaling.py [--workers 2] [--epochs 3] [--seeds 2] [--logs DIR]
     set -a; . .stack/stack.env; set +a                  # on the stack (gcurriculum stack up)
     python benchmarks/compare_scaling.py --tracking-uri "$MLFLOW_TRACKING_URI"
 """
@@ -49,14 +49,20 @@ from schemas.config import CompareConfig
 SPEC_FILE = Path(__file__).with_suffix(".toml")
 
 
-def spec(epochs: int) -> CompareConfig:
+def spec(epochs: int, seeds: int) -> CompareConfig:
     data = tomllib.loads(SPEC_FILE.read_text())
     data["overrides"]["epochs"] = epochs
+    data["seeds"] = seeds
     return CompareConfig.model_validate(data)
 
 
 def timed(
-    workers: int, epochs: int, root: Path, tracking_uri: str | None, logs: Path | None = None
+    workers: int,
+    epochs: int,
+    seeds: int,
+    root: Path,
+    tracking_uri: str | None,
+    logs: Path | None = None,
 ) -> tuple[float, dict[str, float], str, dict[str, float]]:
     """Wall seconds of one ``gcurriculum compare`` process over the grid, the seconds each
     run's epochs took (GA + training + evaluation; by run directory name), its table, and the
@@ -68,7 +74,8 @@ def timed(
     }
     command = [
         sys.executable, "-m", "flows.cli", "compare", "--spec", str(SPEC_FILE),
-        "--set", f"epochs={epochs}", "--dir", str(root / "cmp"), "--workers", str(workers),
+        "--set", f"epochs={epochs}", "--seeds", str(seeds), "--dir", str(root / "cmp"),
+        "--workers", str(workers),
     ]  # fmt: skip
     start = time.perf_counter()
     process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -318,6 +325,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--epochs", type=int, default=3, help="epochs of 10 000 steps per run")
     parser.add_argument(
+        "--seeds", type=int, default=2, help="seeds of each of the two rows (2: four runs)"
+    )
+    parser.add_argument(
         "--tracking-uri",
         help="Track both grids there (e.g. the stack's MLflow server, with PREFECT_API_URL "
         "at its Prefect server); default: a fresh SQLite store per grid.",
@@ -331,10 +341,10 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as one, tempfile.TemporaryDirectory() as many:
         serial, runs_serial, rows_serial, _ = timed(
-            1, args.epochs, Path(one), args.tracking_uri, args.logs
+            1, args.epochs, args.seeds, Path(one), args.tracking_uri, args.logs
         )
         parallel, runs_parallel, rows_parallel, cpu = timed(
-            args.workers, args.epochs, Path(many), args.tracking_uri, args.logs
+            args.workers, args.epochs, args.seeds, Path(many), args.tracking_uri, args.logs
         )
     work_serial, work_parallel = sum(runs_serial.values()), sum(runs_parallel.values())
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
@@ -363,7 +373,9 @@ def main() -> None:
     )
     lanes = balanced_lanes(runs_serial)
     with tempfile.TemporaryDirectory() as tmp:
-        one_lane, two_lanes, alone, beside = independent(spec(args.epochs), Path(tmp), lanes)
+        one_lane, two_lanes, alone, beside = independent(
+            spec(args.epochs, args.seeds), Path(tmp), lanes
+        )
         ceiling, grid = one_lane / two_lanes, serial / parallel
         print(
             f"independent processes, lanes {' | '.join(' + '.join(lane) for lane in lanes)} "
