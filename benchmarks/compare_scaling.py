@@ -15,6 +15,9 @@ what two independent processes reach on the same machine in the same run.
    (each a shell running its runs one after the other, the runs split as evenly as the
    1-worker grid's run seconds allow), against the runs one after the other: the speed-up
    two processes reach with nothing between them.
+   Both speed-ups are also given at equal run lengths: the machine's speed drifts by tens of
+   percent within minutes, so wall seconds are scaled by the runs' own (epoch) seconds, which
+   leaves what orchestration and uneven lanes cost.
 3. Idle CPU of an MLflow server (SQLite store) over 30 s, with its job execution on (MLflow's
    default) and off (what the project's servers run with).
 
@@ -358,6 +361,10 @@ def main() -> None:
         f"epoch seconds summed over runs: {work_serial:.1f} (1 worker), {work_parallel:.1f} "
         f"({args.workers} workers): each run {work_parallel / work_serial:.2f}x as long"
     )
+    # the machine's speed drifts between the grids: the speed-up had each run taken as long in
+    # both (wall seconds scaled by the runs' own seconds), which is what the grid's overhead
+    # and its lanes' imbalance leave of the 2x
+    print(f"speed-up at equal run lengths: {serial / parallel * work_parallel / work_serial:.2f}")
     print(
         f"not in epochs: {serial - work_serial:.1f} s (1 worker), "
         f"{parallel - work_parallel / args.workers:.1f} s ({args.workers} workers: cluster and "
@@ -377,12 +384,18 @@ def main() -> None:
             spec(args.epochs, args.seeds), Path(tmp), lanes
         )
         ceiling, grid = one_lane / two_lanes, serial / parallel
+        slower = sum(beside.values()) / sum(alone.values())
+        equal_grid = grid * work_parallel / work_serial
         print(
             f"independent processes, lanes {' | '.join(' + '.join(lane) for lane in lanes)} "
             f"(as even as the 1-worker grid's run seconds allow): one lane {one_lane:.1f} s, "
             f"two lanes {two_lanes:.1f} s: speed-up {ceiling:.2f}, each run "
-            f"{sum(beside.values()) / sum(alone.values()):.2f}x as long beside the other lane; "
+            f"{slower:.2f}x as long beside the other lane; "
             f"the grid's {grid:.2f} is {100 * grid / ceiling:.0f} % of it"
+        )
+        print(
+            f"at equal run lengths: independent lanes {ceiling * slower:.2f}, the grid "
+            f"{equal_grid:.2f} ({100 * equal_grid / (ceiling * slower):.0f} % of the lanes)"
         )
         on = idle_cpu(Path(tmp), True)
         off = idle_cpu(Path(tmp), False)
