@@ -351,7 +351,8 @@ def main() -> None:
         )
     work_serial, work_parallel = sum(runs_serial.values()), sum(runs_parallel.values())
     print(f"1 worker: {serial:.1f} s; {args.workers} workers: {parallel:.1f} s")
-    print(f"speed-up: {serial / parallel:.2f} (target >= 1.8 with 2 workers on 2 idle cores)")
+    grid = serial / parallel
+    print(f"speed-up: {grid:.2f} (target >= 1.8 with 2 workers on 2 idle cores)")
     print(f"tables equal: {rows_serial == rows_parallel}")
     print("run seconds (epochs; 1 worker / 2 workers): " + ", ".join(
         f"{name} {runs_serial[name]:.1f} / {runs_parallel[name]:.1f}" for name in runs_serial
@@ -364,7 +365,8 @@ def main() -> None:
     # the machine's speed drifts between the grids: the speed-up had each run taken as long in
     # both (wall seconds scaled by the runs' own seconds), which is what the grid's overhead
     # and its lanes' imbalance leave of the 2x
-    print(f"speed-up at equal run lengths: {serial / parallel * work_parallel / work_serial:.2f}")
+    equal_grid = grid * work_parallel / work_serial
+    print(f"speed-up at equal run lengths: {equal_grid:.2f}")
     print(
         f"not in epochs: {serial - work_serial:.1f} s (1 worker), "
         f"{parallel - work_parallel / args.workers:.1f} s ({args.workers} workers: cluster and "
@@ -383,9 +385,8 @@ def main() -> None:
         one_lane, two_lanes, alone, beside = independent(
             spec(args.epochs, args.seeds), Path(tmp), lanes
         )
-        ceiling, grid = one_lane / two_lanes, serial / parallel
+        ceiling = one_lane / two_lanes
         slower = sum(beside.values()) / sum(alone.values())
-        equal_grid = grid * work_parallel / work_serial
         print(
             f"independent processes, lanes {' | '.join(' + '.join(lane) for lane in lanes)} "
             f"(as even as the 1-worker grid's run seconds allow): one lane {one_lane:.1f} s, "
