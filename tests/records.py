@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from gc_lib.ga.stats import search_stats
-from schemas.results import EpochRecord, EvaluationResult, TrainStats
+from gc_lib.results.run_store import RunStore
+from schemas.config import RunConfig
+from schemas.results import EpochRecord, EvaluationResult, FinalTest, RunManifest, TrainStats
 
 
 def evaluation(
@@ -50,3 +54,20 @@ def record(
         eval_seconds=0.1,
         env_steps_total=epoch,
     )
+
+
+def write_record(root: Path, config: RunConfig, epochs: int | None = None, name: str = "") -> Path:
+    """A run record (a manifest) of ``config`` under ``root``: epoch *e* at test failure rate
+    0.1 e; with all of the config's epochs (``epochs`` None) finished, final test 0.2."""
+    store = RunStore(root / (name or f"{config.name}-seed{config.seed}"))
+    store.root.mkdir(parents=True)
+    done = config.epochs if epochs is None else epochs
+    manifest = RunManifest(config=config, mlflow_run_id="r", experiment_name="e")
+    manifest.epochs = [record(e, test=0.1 * e) for e in range(1, done + 1)]
+    if done == config.epochs:
+        result = evaluation(0.2)
+        manifest.final_test = FinalTest(
+            scenarios=100, selected_epoch=done, final=result, selected=result
+        )
+    store.write_manifest(manifest)
+    return store.root

@@ -4,8 +4,11 @@ An experiment folder under ``docs/results/`` that holds a ``spec.toml``, a ``run
 records (written by ``gcurriculum report --keep``) and a ``results.md`` must give back exactly
 that ``results.md`` when ``gcurriculum report --spec ... --records .../runs`` runs on a clean
 clone: the published tables come from the repository alone, and a record that is missing, doubled
-or of another config fails here (the pooling refuses it). A script committed beside the table
-it prints (``<name>.py`` and ``<name>.md``) must print that table again.
+or of another config fails here (the pooling refuses it). A partial table (of an experiment
+stopped or still running: its ``results.md`` says "Partial tables" and which runs it leaves out
+or has unfinished) is rebuilt with ``--partial`` (and ``--unfinished``), and must name the same
+gaps. A script committed beside the table it prints (``<name>.py`` and ``<name>.md``) must
+print that table again.
 """
 
 from __future__ import annotations
@@ -22,13 +25,13 @@ from flows.cli import app
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = sorted(
     p.parent.relative_to(ROOT)
-    for p in (ROOT / "docs" / "results").glob("*/spec.toml")
+    for p in (ROOT / "docs" / "results").rglob("spec.toml")
     if (p.parent / "runs").is_dir() and (p.parent / "results.md").is_file()
 )
 
 
 def test_some_experiment_keeps_its_records() -> None:
-    assert EXPERIMENTS, "no docs/results/* folder holds spec.toml, runs/ and results.md"
+    assert EXPERIMENTS, "no folder under docs/results holds spec.toml, runs/ and results.md"
 
 
 @pytest.mark.parametrize("folder", EXPERIMENTS, ids=str)
@@ -36,6 +39,9 @@ def test_the_report_is_rebuilt_from_its_records(
     folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(ROOT)  # the report names each record by the path it was given
+    published = (folder / "results.md").read_text()
+    flags = ["--partial"] if "**Partial tables.**" in published else []
+    flags += ["--unfinished"] if "Unfinished runs, tabulated" in published else []
     result = CliRunner().invoke(
         app,
         [
@@ -46,11 +52,12 @@ def test_the_report_is_rebuilt_from_its_records(
             str(folder / "runs"),
             "--out",
             str(tmp_path),
+            *flags,
         ],
     )
     assert result.exit_code == 0, result.output
     rebuilt = (tmp_path / "results.md").read_text()
-    assert rebuilt == (folder / "results.md").read_text()
+    assert rebuilt == published
 
 
 SCRIPTS = sorted(

@@ -137,7 +137,19 @@ def report(
         Path | None, typer.Option(help="--spec: the folder of run records (or run dirs).")
     ] = None,
     partial: Annotated[
-        bool, typer.Option(help="--spec: tabulate the finished runs even if some are missing.")
+        bool,
+        typer.Option(
+            help="--spec: tabulate the runs there are even if some are missing or unfinished "
+            "(the tables name those left out)."
+        ),
+    ] = False,
+    unfinished: Annotated[
+        bool,
+        typer.Option(
+            help="--spec: tabulate unfinished runs too, with the epochs they have (the tables "
+            "say which, and that their final and selected policies are scored on the per-epoch "
+            "test set)."
+        ),
     ] = False,
     keep: Annotated[
         Path | None,
@@ -151,9 +163,9 @@ def report(
     from gc_lib.results.run_store import RunDirError
 
     try:
-        reference = None
+        reference, note = None, ""
         if spec_file is not None:
-            runs, title, reference = _spec_records(spec_file, records, partial)
+            runs, title, reference, note = _spec_records(spec_file, records, partial, unfinished)
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
         row_labels = check_pooled(runs)
@@ -162,7 +174,7 @@ def report(
     except ValidationError as error:
         raise fail(f"spec: {format_validation_error(error)}") from None
     files = write_comparison(
-        runs, row_labels, out_dir, title, per_run_tables=True, reference=reference
+        runs, row_labels, out_dir, title, per_run_tables=True, reference=reference, note=note
     )
     if keep is not None:
         keep_records(runs, keep, curricula=curricula)
@@ -192,9 +204,10 @@ def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
 
 
 def _spec_records(
-    spec_file: Path, records: Path | None, partial: bool
-) -> tuple[list, str, str | None]:
-    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`)."""
+    spec_file: Path, records: Path | None, partial: bool, unfinished: bool
+) -> tuple[list, str, str | None, str]:
+    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), and
+    the tables' note on what they leave out."""
     from flows.compare import comparison_spec, run_configs
     from gc_lib.results.records import pool_records
 
@@ -204,11 +217,11 @@ def _spec_records(
     expected = {(c.name, c.seed): c for c in run_configs(spec)}
     found = [d for d in sorted(records.iterdir()) if (d / "manifest.json").exists()]
     pooled = pool_records(expected, found)
-    gaps = [f"{label} seed {seed} (no record)" for label, seed in pooled.missing]
-    gaps += [f"{label} seed {seed} (not finished)" for label, seed in pooled.unfinished]
+    gaps = pooled.gaps(unfinished=unfinished)
     if gaps and not partial:
         raise UsageError(f"records: {len(gaps)} run(s) of the spec missing: {', '.join(gaps)}")
     for gap in gaps:
         err.print(f"left out: {gap}", highlight=False)
     title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
-    return pooled.runs, title, spec.reference
+    runs = pooled.tabulated(unfinished=unfinished)
+    return runs, title, spec.reference, pooled.gaps_note(unfinished=unfinished)

@@ -58,9 +58,11 @@ def write_comparison(
     *,
     per_run_tables: bool = False,
     reference: str | None = None,
+    note: str = "",
 ) -> ComparisonFiles:
     """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with a
-    ``reference`` row (paired re-training) the paired table too."""
+    ``reference`` row (paired re-training) the paired table too; ``note`` (what the tables are
+    short of) under the title."""
     rows = method_results(runs, labels)
     paired = paired_rows(runs, labels, reference) if reference is not None else []
     benchmark = runs[0].benchmark
@@ -72,7 +74,7 @@ def write_comparison(
     )
     results_md = results_markdown(rows, benchmark)
     ablation_md = ablation_markdown(rows)
-    parts = [f"# {title}\n", results_md]
+    parts = [f"# {title}\n", *([note] if note else []), results_md]
     if paired:
         parts += ["## Paired differences\n", paired_markdown(paired)]
     parts += ["## Ablation\n", ablation_md]

@@ -7,8 +7,9 @@ the records of a directory to the runs a comparison spec describes (`expected`: 
 row label and seed) and refuses, naming the record and the field, one whose config is not the
 spec's for its row, a row and seed recorded twice, or a record no row expects; a spec run
 with no record, or one whose run has not finished, is listed (and refused unless a partial
-table is asked for). `keep_records` copies the small files of finished runs into a folder of
-the repository.
+table is asked for); an unfinished run can be tabulated with the epochs it has, and
+`PooledRecords.gaps_note` then says in the tables which runs are left out or unfinished.
+`keep_records` copies the small files of the pooled runs into a folder of the repository.
 """
 
 from __future__ import annotations
@@ -39,9 +40,50 @@ class PooledRecords:
     """Spec runs with no record."""
     unfinished: list[RunKey] = field(default_factory=list)
     """Spec runs whose record has not reached its last epoch and final test."""
+    in_progress: list[RunSummary] = field(default_factory=list)
+    """The unfinished runs that have committed an epoch, in the spec's order."""
+    planned_epochs: dict[RunKey, int] = field(default_factory=dict)
+    """Each spec run's epochs."""
+    order: list[RunKey] = field(default_factory=list)
+    """The spec's runs, in its order."""
 
     def complete(self) -> bool:
         return not self.missing and not self.unfinished
+
+    def tabulated(self, *, unfinished: bool = False) -> list[RunSummary]:
+        """The finished runs, and with ``unfinished`` the unfinished ones that have an epoch,
+        in the spec's order."""
+        runs = [*self.runs, *(self.in_progress if unfinished else ())]
+        rank = {key: i for i, key in enumerate(self.order)}
+        return sorted(runs, key=lambda r: rank[(r.label, r.seed)])
+
+    def gaps(self, *, unfinished: bool = False) -> list[str]:
+        """The spec's runs a table of `tabulated` leaves out, each with why."""
+        shown = {(r.label, r.seed) for r in self.in_progress} if unfinished else set()
+        out = [f"{label} seed {seed} (no record)" for label, seed in self.missing]
+        for label, seed in self.unfinished:
+            if (label, seed) not in shown:
+                out.append(f"{label} seed {seed} (not finished)")
+        return out
+
+    def gaps_note(self, *, unfinished: bool = False) -> str:
+        """What a table of `tabulated` is short of, for a reader (empty when complete)."""
+        parts = []
+        if unfinished and self.in_progress:
+            runs = ", ".join(
+                f"{r.label} seed {r.seed} ({len(r.epochs)} of "
+                f"{self.planned_epochs[(r.label, r.seed)]} epochs)"
+                for r in self.in_progress
+            )
+            parts.append(
+                f"Unfinished runs, tabulated with the epochs they have: {runs}. Their *final* "
+                "is their last epoch's policy and *selected* their validation-selected epoch so "
+                "far, on the per-epoch test set, not the final test set."
+            )
+        gaps = self.gaps(unfinished=unfinished)
+        if gaps:
+            parts.append(f"Left out: {', '.join(gaps)}.")
+        return f"**Partial tables.** {' '.join(parts)}\n" if parts else ""
 
 
 def config_difference(recorded: RunConfig, expected: RunConfig) -> str | None:
@@ -86,12 +128,17 @@ def pool_records(
         if difference is not None:
             raise RecordError(f"records: {directory}: {difference}")
         found[key] = (directory, store.summary())
-    pooled = PooledRecords()
+    pooled = PooledRecords(
+        planned_epochs={key: config.epochs for key, config in expected.items()},
+        order=list(expected),
+    )
     for key, config in expected.items():
         if key not in found:
             pooled.missing.append(key)
         elif not _finished(found[key][1], config):
             pooled.unfinished.append(key)
+            if found[key][1].epochs:
+                pooled.in_progress.append(found[key][1])
         else:
             pooled.runs.append(found[key][1])
     return pooled

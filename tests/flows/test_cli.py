@@ -285,6 +285,52 @@ def test_benchmark_is_read_from_a_registered_model_name() -> None:
     assert benchmark_of_model("models:/walker-gc/1") is None
 
 
+def test_report_of_a_spec_names_what_its_tables_leave_out(tmp_path: Path) -> None:
+    """``report --spec`` refuses gaps; ``--partial`` tabulates what there is and says what is
+    left out; ``--unfinished`` takes unfinished runs in with the epochs they have."""
+    import tomllib
+
+    from flows.compare import comparison_spec, run_configs
+    from tests.records import write_record
+
+    spec = 'benchmark = "lunar-lander"\npreset = "smoke"\nseeds = 2\nmethods = ["gc", "base"]\n'
+    (tmp_path / "spec.toml").write_text(spec)
+    configs = run_configs(comparison_spec(tomllib.loads(spec)))
+    assert [(c.name, c.seed) for c in configs] == [("gc", 0), ("base", 0), ("gc", 1), ("base", 1)]
+    records = tmp_path / "records"
+    write_record(records, configs[0])
+    write_record(records, configs[1], 1)
+    write_record(records, configs[2])
+    args = ["report", "--spec", str(tmp_path / "spec.toml"), "--records", str(records)]
+
+    def report(*extra: str) -> tuple[int, str, str]:
+        out = tmp_path / "-".join(["out", *extra])
+        result = CliRunner().invoke(app, [*args, "--out", str(out), *extra])
+        text = (out / "results.md").read_text() if out.exists() else ""
+        return result.exit_code, result.output, text
+
+    code, output, text = report()
+    assert code == 2 and not text
+    assert "records: 2 run(s) of the spec missing: base seed 1 (no record), base seed 0 (not " in (
+        " ".join(output.split())
+    )
+    code, output, text = report("--partial")
+    assert code == 0, output
+    left_out = "Left out: base seed 1 (no record), base seed 0 (not finished).\n"
+    assert f"**Partial tables.** {left_out}" in text
+    assert "| gc | 2 |" in text and "| base |" not in text
+    code, output, text = report("--partial", "--unfinished", "--keep", str(tmp_path / "kept"))
+    assert code == 0, output
+    assert "tabulated with the epochs they have: base seed 0 (1 of 2 epochs)." in text
+    assert "Left out: base seed 1 (no record).\n" in text
+    assert "| base | 1 | 0.00 ± 0.00 | 10.00 ± 0.00 | 10.0 |" in text  # epoch 1 at 0.1
+    assert sorted(p.name for p in (tmp_path / "kept").iterdir()) == [
+        "base-seed0",
+        "gc-seed0",
+        "gc-seed1",
+    ]
+
+
 def test_report_tabulates_existing_runs(trained_run) -> None:
     root, summary = trained_run
     result = _cli("report", "run", "--out", "report", cwd=root)

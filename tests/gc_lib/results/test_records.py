@@ -8,11 +8,9 @@ from pathlib import Path
 import pytest
 
 from gc_lib.results.records import RecordError, keep_records, pool_records
-from gc_lib.results.run_store import RunStore
 from schemas.config import RunConfig
 from schemas.presets import build_config
-from schemas.results import FinalTest, RunManifest
-from tests.records import evaluation, record
+from tests.records import write_record
 
 
 def _expected() -> dict[tuple[str, int], RunConfig]:
@@ -24,19 +22,7 @@ def _expected() -> dict[tuple[str, int], RunConfig]:
     return out
 
 
-def _write(root: Path, config: RunConfig, epochs: int | None = None, name: str = "") -> Path:
-    store = RunStore(root / (name or f"{config.name}-seed{config.seed}"))
-    store.root.mkdir(parents=True)
-    done = config.epochs if epochs is None else epochs
-    manifest = RunManifest(config=config, mlflow_run_id="r", experiment_name="e")
-    manifest.epochs = [record(e, test=0.1 * e) for e in range(1, done + 1)]
-    if done == config.epochs:
-        result = evaluation(0.2)
-        manifest.final_test = FinalTest(
-            scenarios=100, selected_epoch=done, final=result, selected=result
-        )
-    store.write_manifest(manifest)
-    return store.root
+_write = write_record
 
 
 def test_records_of_the_spec_are_pooled_in_its_order(tmp_path: Path) -> None:
@@ -83,3 +69,32 @@ def test_missing_and_unfinished_runs_are_listed(tmp_path: Path) -> None:
     assert [(r.label, r.seed) for r in pooled.runs] == [("gc", 0)]
     assert pooled.unfinished == [("base", 0)]
     assert pooled.missing == [("gc", 1), ("base", 1)]
+
+
+def test_unfinished_runs_are_tabulated_when_asked_and_the_gaps_are_named(tmp_path: Path) -> None:
+    expected = _expected()
+    dirs = [
+        _write(tmp_path, expected[("gc", 0)]),
+        _write(tmp_path, expected[("base", 0)], 1),
+        _write(tmp_path, expected[("gc", 1)], 0),
+    ]
+    pooled = pool_records(expected, dirs)
+    assert pooled.unfinished == [("gc", 1), ("base", 0)]
+    assert [(r.label, r.seed) for r in pooled.tabulated()] == [("gc", 0)]
+    shown = pooled.tabulated(unfinished=True)
+    assert [(r.label, r.seed, len(r.epochs)) for r in shown] == [("gc", 0, 2), ("base", 0, 1)]
+    assert pooled.gaps() == [
+        "base seed 1 (no record)",
+        "gc seed 1 (not finished)",
+        "base seed 0 (not finished)",
+    ]
+    # an unfinished run without an epoch has nothing to tabulate: still a gap
+    assert pooled.gaps(unfinished=True) == ["base seed 1 (no record)", "gc seed 1 (not finished)"]
+    assert pooled.gaps_note(unfinished=True) == (
+        "**Partial tables.** Unfinished runs, tabulated with the epochs they have: base seed 0 "
+        "(1 of 2 epochs). Their *final* is their last epoch's policy and *selected* their "
+        "validation-selected epoch so far, on the per-epoch test set, not the final test set. "
+        "Left out: base seed 1 (no record), gc seed 1 (not finished).\n"
+    )
+    complete = pool_records(expected, [_write(tmp_path / "all", c) for c in expected.values()])
+    assert complete.gaps_note(unfinished=True) == ""
