@@ -165,8 +165,10 @@ def check_pooled(runs: list[RunSummary]) -> list[str]:
 
 
 def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = False) -> None:
-    """Copy each run's manifest, its per-epoch table (``epochs.md``) and test set, and with
-    ``curricula`` its curricula (realised scenarios), into ``target/<run dir name>/``."""
+    """Copy each run's manifest, its per-epoch table (``epochs.md``), test set and which test
+    scenarios each epoch's policy failed (``epochs/NNNN/test_failures.json``, a list of
+    indices), and with ``curricula`` its curricula (realised scenarios), into
+    ``target/<run dir name>/``."""
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
@@ -175,8 +177,13 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
         if store.test_set_path.exists():
             shutil.copyfile(store.test_set_path, kept.test_set_path)
         (kept.root / "epochs.md").write_text(epochs_markdown(run.epochs))
-        for record in run.epochs if curricula else ():
-            source = store.curriculum_path(record.epoch)
-            if source.exists():
-                kept.curriculum_path(record.epoch).parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(source, kept.curriculum_path(record.epoch))
+        for record in run.epochs:
+            paths = [
+                RunStore.test_failures_path,
+                *([RunStore.curriculum_path] if curricula else []),
+            ]
+            for path in paths:
+                source = path(store, record.epoch)
+                if source.exists():
+                    path(kept, record.epoch).parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(source, path(kept, record.epoch))

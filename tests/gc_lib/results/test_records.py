@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from gc_lib.results.records import RecordError, keep_records, pool_records
+from gc_lib.results.run_store import RunStore
 from schemas.config import RunConfig
 from schemas.presets import build_config
 from tests.records import write_record
@@ -28,12 +29,16 @@ _write = write_record
 def test_records_of_the_spec_are_pooled_in_its_order(tmp_path: Path) -> None:
     expected = _expected()
     dirs = [_write(tmp_path, c) for c in reversed(list(expected.values()))]
+    RunStore(tmp_path / "gc-seed0").write_test_failures(2, [3, 7])
     pooled = pool_records(expected, dirs)
     assert pooled.complete()
     assert [(r.label, r.seed) for r in pooled.runs] == list(expected)
     keep_records(pooled.runs, tmp_path / "kept")
     kept = sorted(p.name for p in (tmp_path / "kept" / "gc-seed0").iterdir())
-    assert kept == ["epochs.md", "manifest.json"]  # the record: what rebuilds the tables
+    assert kept == ["epochs", "epochs.md", "manifest.json"]  # what rebuilds the tables
+    kept_store = RunStore(tmp_path / "kept" / "gc-seed0")
+    assert [kept_store.read_test_failures(e) for e in (1, 2)] == [[], [3, 7]]
+    assert sorted(p.name for p in (tmp_path / "kept" / "base-seed0").iterdir())[0] == "epochs.md"
     again = pool_records(expected, sorted((tmp_path / "kept").iterdir()))
     assert [r.epochs for r in again.runs] == [r.epochs for r in pooled.runs]
 

@@ -1,0 +1,173 @@
+"""Which test scenarios a run's policies fail, epoch after epoch and run against run: are the
+failures systematic (the same scenarios, which a curriculum of found failures can target) or
+transient (a different handful each epoch, which it cannot)?
+
+Every epoch's policy of a run is scored on the same held-out test set, and the run directory
+(or its kept record) lists the indices it failed (``epochs/NNNN/test_failures.json``). From
+those lists: how many of all the policies fail each scenario (a scenario that nearly all fail
+is likely unsolvable: a floor no method lowers), how often a failure persists into the next
+epoch against how often any scenario fails there (*persistence* and its *lift*), and how often
+a scenario one run's last policy fails is failed by another run's (the same for scenarios as
+such, apart from any one lineage).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from gc_lib.results.run_store import RunDirError, RunStore
+
+FLOOR_SHARE = 0.9
+"""A scenario failed by at least this share of all policies counts as the floor."""
+
+
+@dataclass(frozen=True)
+class RunFailures:
+    """One run's failed test scenarios per epoch."""
+
+    label: str
+    seed: int
+    scenarios: int
+    """Size of the per-epoch test set."""
+    by_epoch: dict[int, frozenset[int]]
+
+
+def run_failures(run_dir: Path) -> RunFailures:
+    """The failure lists of a run (or record), checked against its manifest: every committed
+    epoch must have one, as long as the epoch's failure count (`RunDirError` otherwise)."""
+    store = RunStore(run_dir)
+    manifest = store.read_manifest()
+    by_epoch: dict[int, frozenset[int]] = {}
+    for record in manifest.epochs:
+        path = store.test_failures_path(record.epoch)
+        if not path.exists():
+            raise RunDirError(f"run_dir: {path} does not exist")
+        failed = frozenset(store.read_test_failures(record.epoch))
+        if len(failed) != record.evaluation.failures:
+            raise RunDirError(
+                f"run_dir: {path} lists {len(failed)} failures, the manifest's epoch "
+                f"{record.epoch} {record.evaluation.failures}"
+            )
+        by_epoch[record.epoch] = failed
+    scenarios = {r.evaluation.episodes for r in manifest.epochs}
+    if len(scenarios) != 1:
+        raise RunDirError(f"run_dir: {run_dir}: epochs scored on test sets of sizes {scenarios}")
+    return RunFailures(manifest.config.name, manifest.config.seed, scenarios.pop(), by_epoch)
+
+
+def scenario_counts(runs: Iterable[RunFailures]) -> tuple[Counter[int], int]:
+    """How many policies (run × epoch) fail each scenario, and how many policies there are."""
+    counts: Counter[int] = Counter()
+    policies = 0
+    for run in runs:
+        for failed in run.by_epoch.values():
+            counts.update(failed)
+            policies += 1
+    return counts, policies
+
+
+def floor(runs: Sequence[RunFailures], share: float = FLOOR_SHARE) -> frozenset[int]:
+    """The scenarios failed by at least ``share`` of all policies."""
+    counts, policies = scenario_counts(runs)
+    return frozenset(i for i, n in counts.items() if n >= share * policies)
+
+
+@dataclass(frozen=True)
+class Persistence:
+    """Failures carried from one epoch to the next, over a row's runs."""
+
+    failed: int
+    """Failures at epochs with a next epoch."""
+    kept: int
+    """Of those, failed again at the next epoch."""
+    next_failed: int
+    """Failures at the next epochs, of any scenario."""
+    next_scored: int
+    """Scenarios scored at the next epochs."""
+
+    @property
+    def conditional(self) -> float:
+        return self.kept / self.failed if self.failed else 0.0
+
+    @property
+    def marginal(self) -> float:
+        return self.next_failed / self.next_scored if self.next_scored else 0.0
+
+    @property
+    def lift(self) -> float:
+        return self.conditional / self.marginal if self.marginal else 0.0
+
+
+def persistence(runs: Iterable[RunFailures], without: frozenset[int] = frozenset()) -> Persistence:
+    """Epoch-to-epoch persistence of the runs' failures, scenarios in ``without`` left out."""
+    failed = kept = next_failed = next_scored = 0
+    for run in runs:
+        for epoch, now in run.by_epoch.items():
+            after = run.by_epoch.get(epoch + 1)
+            if after is None:
+                continue
+            now, after = now - without, after - without
+            failed += len(now)
+            kept += len(now & after)
+            next_failed += len(after)
+            next_scored += run.scenarios - len(without)
+    return Persistence(failed, kept, next_failed, next_scored)
+
+
+def across_runs(runs: Sequence[RunFailures], without: frozenset[int] = frozenset()) -> Persistence:
+    """The same for the runs' last policies, run against every other run: a failure of one
+    run's last policy, how often another run's last policy fails that scenario too."""
+    last = [run.by_epoch[max(run.by_epoch)] - without for run in runs]
+    failed = kept = next_failed = next_scored = 0
+    for i, mine in enumerate(last):
+        for j, theirs in enumerate(last):
+            if i == j:
+                continue
+            failed += len(mine)
+            kept += len(mine & theirs)
+            next_failed += len(theirs)
+            next_scored += runs[j].scenarios - len(without)
+    return Persistence(failed, kept, next_failed, next_scored)
+
+
+def overlap_markdown(runs: Sequence[RunFailures]) -> str:
+    """The floor, and per row the persistence of failures and their overlap across runs."""
+    counts, policies = scenario_counts(runs)
+    low = floor(runs)
+    total = sum(counts.values())
+    on_floor = sum(counts[i] for i in low)
+    sizes = sorted({r.scenarios for r in runs})
+    most = ", ".join(f"{i} ({100 * n / policies:.0f} %)" for i, n in counts.most_common(6))
+    lines = [
+        f"{len(runs)} runs, {policies} policies (run × epoch), each on the same "
+        f"{' / '.join(map(str, sizes))} test scenarios; {total} failures.",
+        "",
+        f"- Failed by at least {100 * FLOOR_SHARE:.0f} % of the policies (the floor): "
+        f"{len(low)} scenario(s) ({', '.join(map(str, sorted(low))) or 'none'}), "
+        f"{100 * on_floor / total if total else 0:.1f} % of all failures.",
+        f"- Most failed scenarios (index, share of policies failing it): {most}.",
+        "",
+        "Without the floor: a failure at one epoch, failed again at the next epoch of the same "
+        "run (*persistence*), against the rate at which any scenario fails at those epochs; "
+        "and a failure of a run's last policy, failed by another run's last policy too (*across "
+        "runs*), against that other run's rate. *Lift*: the first over the second (1: no more "
+        "than chance).",
+        "",
+        "| row | runs | persistence | rate | lift | across runs | rate | lift |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    rows = list(dict.fromkeys(r.label for r in runs))
+    for label in [*rows, *(["all"] if len(rows) > 1 else [])]:
+        group = [r for r in runs if label in ("all", r.label)]
+        within, across = persistence(group, low), across_runs(group, low)
+        lines.append(
+            f"| {label} | {len(group)} | {100 * within.conditional:.1f} % "
+            f"({within.kept} / {within.failed}) | {100 * within.marginal:.1f} % "
+            f"| {within.lift:.1f} | {100 * across.conditional:.1f} % "
+            f"({across.kept} / {across.failed}) | {100 * across.marginal:.1f} % "
+            f"| {across.lift:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
