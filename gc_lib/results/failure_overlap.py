@@ -162,12 +162,17 @@ def overlap_markdown(runs: Sequence[RunFailures]) -> str:
     rows = list(dict.fromkeys(r.label for r in runs))
     for label in [*rows, *(["all"] if len(rows) > 1 else [])]:
         group = [r for r in runs if label in ("all", r.label)]
-        within, across = persistence(group, low), across_runs(group, low)
-        lines.append(
-            f"| {label} | {len(group)} | {100 * within.conditional:.1f} % "
-            f"({within.kept} / {within.failed}) | {100 * within.marginal:.1f} % "
-            f"| {within.lift:.1f} | {100 * across.conditional:.1f} % "
-            f"({across.kept} / {across.failed}) | {100 * across.marginal:.1f} % "
-            f"| {across.lift:.1f} |"
-        )
+        cells = [_cells(persistence(group, low))]
+        cells.append(_cells(across_runs(group, low)) if len(group) > 1 else "— | — | —")
+        lines.append(f"| {label} | {len(group)} | {' | '.join(cells)} |")
     return "\n".join(lines) + "\n"
+
+
+def _cells(counts: Persistence) -> str:
+    """Share kept (of how many), the rate, the lift; dashes where nothing failed."""
+    if not counts.failed:
+        return f"— (0 / 0) | {100 * counts.marginal:.1f} % | —"
+    return (
+        f"{100 * counts.conditional:.1f} % ({counts.kept} / {counts.failed}) "
+        f"| {100 * counts.marginal:.1f} % | {counts.lift:.1f}"
+    )

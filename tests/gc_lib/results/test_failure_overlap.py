@@ -59,7 +59,7 @@ def test_the_table_has_a_row_per_label_and_all() -> None:
     assert "3 runs, 6 policies (run × epoch), each on the same 10 test scenarios; 14" in text
     assert "(the floor): 1 scenario(s) (0), 42.9 % of all failures." in text
     assert "| base | 2 | 33.3 % (1 / 3) | 16.7 % | 2.0 |" in text
-    assert "| gc | 1 | 0.0 % (0 / 0) |" in text
+    assert "| gc | 1 | — (0 / 0) | 22.2 % | — | — | — | — |" in text  # one run: no pairs
     assert text.rstrip().splitlines()[-1].startswith("| all | 3 |")
 
 
