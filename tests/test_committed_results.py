@@ -7,8 +7,9 @@ clone: the published tables come from the repository alone, and a record that is
 or of another config fails here (the pooling refuses it). A partial table (of an experiment
 stopped or still running: its ``results.md`` says "Partial tables" and which runs it leaves out
 or has unfinished) is rebuilt with ``--partial`` (and ``--unfinished``), and must name the same
-gaps. A script committed beside the table it prints (``<name>.py`` and ``<name>.md``) must
-print that table again.
+gaps. A ``failures.md`` beside a ``runs/`` folder is what ``gcurriculum failures runs/*`` prints
+on its records. A script committed beside the table it prints (``<name>.py`` and ``<name>.md``)
+must print that table again.
 """
 
 from __future__ import annotations
@@ -58,6 +59,26 @@ def test_the_report_is_rebuilt_from_its_records(
     assert result.exit_code == 0, result.output
     rebuilt = (tmp_path / "results.md").read_text()
     assert rebuilt == published
+
+
+FAILURE_TABLES = sorted(
+    p.parent.relative_to(ROOT)
+    for p in (ROOT / "docs" / "results").rglob("failures.md")
+    if (p.parent / "runs").is_dir()
+)
+
+
+def test_some_experiment_keeps_its_failure_lists() -> None:
+    assert FAILURE_TABLES, "no folder under docs/results holds failures.md and runs/"
+
+
+@pytest.mark.parametrize("folder", FAILURE_TABLES, ids=str)
+def test_the_failure_table_is_rebuilt_from_its_records(folder: Path) -> None:
+    """``gcurriculum failures <folder>/runs/*`` prints ``<folder>/failures.md``."""
+    runs = sorted(str(p) for p in (ROOT / folder / "runs").iterdir() if p.is_dir())
+    result = CliRunner().invoke(app, ["failures", *runs])
+    assert result.exit_code == 0, result.output
+    assert result.output == (ROOT / folder / "failures.md").read_text()
 
 
 SCRIPTS = sorted(

@@ -183,6 +183,28 @@ def report(
     out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
 
 
+@app.command()
+def failures(
+    run_dirs: Annotated[
+        list[Path], typer.Argument(help="Run directories or records, scored on one test set.")
+    ],
+) -> None:
+    """Which test scenarios the runs' policies fail: the floor, whether failures persist into
+    the next epoch or are shared across runs, and how the GA's bred scenarios fail."""
+    from gc_lib.results.failure_overlap import overlap_markdown, run_failures
+    from gc_lib.results.run_store import RunDirError
+
+    try:
+        runs = [run_failures(directory) for directory in run_dirs]
+    except RunDirError as error:
+        message = str(error).removeprefix("run_dir: ")
+        raise fail(f"run_dirs: {message}") from None
+    if len({r.scenarios for r in runs}) > 1:
+        sizes = ", ".join(f"{d}: {r.scenarios}" for d, r in zip(run_dirs, runs, strict=True))
+        raise fail(f"run_dirs: scored on test sets of different sizes ({sizes})")
+    out.print(overlap_markdown(runs), end="", highlight=False, markup=False, soft_wrap=True)
+
+
 def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
     """The runs given on the command line (with their labels), and the tables' title."""
     from gc_lib.results.run_store import RunDirError, RunStore

@@ -8,17 +8,23 @@ those lists: how many of all the policies fail each scenario (a scenario that ne
 is likely unsolvable: a floor no method lowers), how often a failure persists into the next
 epoch against how often any scenario fails there (*persistence* and its *lift*), and how often
 a scenario one run's last policy fails is failed by another run's (the same for scenarios as
-such, apart from any one lineage).
+such, apart from any one lineage). For the runs whose method searches with the GA, beside it:
+how much more often the GA's bred generations fail the frozen policy than its first, random
+population (whether the frozen policy's failures are heritable in the genes, so that the GA
+finds them). `gcurriculum failures RUN_DIR...` prints it all.
 """
 
 from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from gc_lib.results.run_store import RunDirError, RunStore
+from schemas.results import SearchStats
 
 FLOOR_SHARE = 0.9
 """A scenario failed by at least this share of all policies counts as the floor."""
@@ -33,6 +39,8 @@ class RunFailures:
     scenarios: int
     """Size of the per-epoch test set."""
     by_epoch: dict[int, frozenset[int]]
+    searches: dict[int, SearchStats] = field(default_factory=dict)
+    """The GA's statistics of each epoch it searched more than one generation."""
 
 
 def run_failures(run_dir: Path) -> RunFailures:
@@ -55,7 +63,9 @@ def run_failures(run_dir: Path) -> RunFailures:
     scenarios = {r.evaluation.episodes for r in manifest.epochs}
     if len(scenarios) != 1:
         raise RunDirError(f"run_dir: {run_dir}: epochs scored on test sets of sizes {scenarios}")
-    return RunFailures(manifest.config.name, manifest.config.seed, scenarios.pop(), by_epoch)
+    searched = {r.epoch: r.ga for r in manifest.epochs if len(r.ga.population_failure_rates) > 1}
+    config = manifest.config
+    return RunFailures(config.name, config.seed, scenarios.pop(), by_epoch, searched)
 
 
 def scenario_counts(runs: Iterable[RunFailures]) -> tuple[Counter[int], int]:
@@ -165,7 +175,40 @@ def overlap_markdown(runs: Sequence[RunFailures]) -> str:
         cells = [_cells(persistence(group, low))]
         cells.append(_cells(across_runs(group, low)) if len(group) > 1 else "— | — | —")
         lines.append(f"| {label} | {len(group)} | {' | '.join(cells)} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + _search_markdown(runs, rows)
+
+
+def _search_markdown(runs: Sequence[RunFailures], rows: Sequence[str]) -> str:
+    """Per row that searched with the GA: its first population's failure rate against its bred
+    generations' (both against the frozen policy of the epoch before)."""
+    lines = []
+    for label in rows:
+        epochs = [g for r in runs if r.label == label for g in r.searches.values()]
+        if not epochs:
+            continue
+        first = np.array([g.population_failure_rates[0] for g in epochs])
+        later = np.array([np.mean(g.population_failure_rates[1:]) for g in epochs])
+        ratio = f"{later.mean() / first.mean():.1f}" if first.mean() else "—"
+        lines.append(
+            f"| {label} | {len(epochs)} | {np.mean([g.bred_share for g in epochs]):.2f} "
+            f"| {100 * first.mean():.1f} % ({100 * first.min():.0f}-{100 * first.max():.0f}) "
+            f"| {100 * later.mean():.1f} % ({100 * later.min():.0f}-{100 * later.max():.0f}) "
+            f"| {ratio} |"
+        )
+    if not lines:
+        return ""
+    head = [
+        "",
+        "The search against the frozen policy: the failure rate of its first population (random "
+        "scenarios) and of its later generations, mean over the epochs it searched more than one "
+        "generation (range per epoch, %); *bred share*: of the curriculum, the share bred by "
+        "crossover or mutation; *ratio*: later over first (above 1 with bred generations: the "
+        "frozen policy's failures are heritable in the genes and the GA finds them).",
+        "",
+        "| row | epochs | bred share | first population | later generations | ratio |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    return "\n".join(head + lines) + "\n"
 
 
 def _cells(counts: Persistence) -> str:

@@ -168,16 +168,18 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     """Copy each run's manifest, its per-epoch table (``epochs.md``), test set and which test
     scenarios each epoch's policy failed (``epochs/NNNN/test_failures.json``, a list of
     indices), and with ``curricula`` its curricula (realised scenarios), into
-    ``target/<run dir name>/``."""
+    ``target/<run dir name>/``. The epochs kept are those of the manifest as copied (a running
+    run may have committed another epoch since it was pooled), every file of them present."""
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
         kept.root.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(store.manifest_path, kept.manifest_path)
+        epochs = kept.read_manifest().epochs
         if store.test_set_path.exists():
             shutil.copyfile(store.test_set_path, kept.test_set_path)
-        (kept.root / "epochs.md").write_text(epochs_markdown(run.epochs))
-        for record in run.epochs:
+        (kept.root / "epochs.md").write_text(epochs_markdown(epochs))
+        for record in epochs:
             paths = [
                 RunStore.test_failures_path,
                 *([RunStore.curriculum_path] if curricula else []),

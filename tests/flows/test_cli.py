@@ -62,6 +62,8 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["compare", "--spec", "spec.toml", "--seeds", "0"], "seeds: Input should be greater"),
         (["compare", "--methods", "gc,gc"], "row labels must be distinct"),
         (["report", "broken", "--out", "rep"], "broken/manifest.json: not valid JSON (EOF"),
+        (["failures", "broken"], "run_dirs: broken/manifest.json: not valid JSON (EOF"),
+        (["failures", "adir"], "run_dirs: no manifest.json in adir"),
         (["evaluate", "--checkpoint", "broken"], "checkpoint: broken/manifest.json: not valid"),
         (["resume", "broken"], "broken/manifest.json: not valid JSON"),
         (["replay", "adir", "--checkpoint", "x.zip"], "genome_file: adir cannot be read"),
