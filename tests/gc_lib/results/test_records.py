@@ -103,3 +103,21 @@ def test_unfinished_runs_are_tabulated_when_asked_and_the_gaps_are_named(tmp_pat
     )
     complete = pool_records(expected, [_write(tmp_path / "all", c) for c in expected.values()])
     assert complete.gaps_note(unfinished=True) == ""
+
+
+def test_a_record_kept_while_its_run_goes_on_is_whole(tmp_path: Path) -> None:
+    """The run commits an epoch between pooling and keeping: the kept record has that epoch's
+    files and table row, as its copied manifest lists it."""
+    expected = _expected()
+    source = _write(tmp_path / "live", expected[("gc", 0)], 1)
+    pooled = pool_records(expected, [source])
+    store = RunStore(source)
+    store.write_test_failures(2, [5])
+    manifest = store.read_manifest()
+    manifest.epochs.append(manifest.epochs[0].model_copy(update={"epoch": 2}))
+    store.write_manifest(manifest)
+    keep_records(pooled.in_progress, tmp_path / "kept")
+    kept = RunStore(tmp_path / "kept" / "gc-seed0")
+    assert [e.epoch for e in kept.read_manifest().epochs] == [1, 2]
+    assert kept.read_test_failures(2) == [5]
+    assert (kept.root / "epochs.md").read_text().splitlines()[-1].startswith("| 2 |")
