@@ -81,7 +81,10 @@ def scenario_counts(runs: Iterable[RunFailures]) -> tuple[Counter[int], int]:
 
 def floor(runs: Sequence[RunFailures], share: float = FLOOR_SHARE) -> frozenset[int]:
     """The scenarios failed by at least ``share`` of all policies."""
-    counts, policies = scenario_counts(runs)
+    return _floor(*scenario_counts(runs), share)
+
+
+def _floor(counts: Counter[int], policies: int, share: float) -> frozenset[int]:
     return frozenset(i for i, n in counts.items() if n >= share * policies)
 
 
@@ -146,7 +149,7 @@ def across_runs(runs: Sequence[RunFailures], without: frozenset[int] = frozenset
 def overlap_markdown(runs: Sequence[RunFailures]) -> str:
     """The floor, and per row the persistence of failures and their overlap across runs."""
     counts, policies = scenario_counts(runs)
-    low = floor(runs)
+    low = _floor(counts, policies, FLOOR_SHARE)
     total = sum(counts.values())
     on_floor = sum(counts[i] for i in low)
     sizes = sorted({r.scenarios for r in runs})

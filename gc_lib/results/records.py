@@ -43,9 +43,7 @@ class PooledRecords:
     in_progress: list[RunSummary] = field(default_factory=list)
     """The unfinished runs that have committed an epoch, in the spec's order."""
     planned_epochs: dict[RunKey, int] = field(default_factory=dict)
-    """Each spec run's epochs."""
-    order: list[RunKey] = field(default_factory=list)
-    """The spec's runs, in its order."""
+    """Each spec run's epochs, in the spec's order."""
 
     def complete(self) -> bool:
         return not self.missing and not self.unfinished
@@ -54,7 +52,7 @@ class PooledRecords:
         """The finished runs, and with ``unfinished`` the unfinished ones that have an epoch,
         in the spec's order."""
         runs = [*self.runs, *(self.in_progress if unfinished else ())]
-        rank = {key: i for i, key in enumerate(self.order)}
+        rank = {key: i for i, key in enumerate(self.planned_epochs)}
         return sorted(runs, key=lambda r: rank[(r.label, r.seed)])
 
     def gaps(self, *, unfinished: bool = False) -> list[str]:
@@ -128,10 +126,7 @@ def pool_records(
         if difference is not None:
             raise RecordError(f"records: {directory}: {difference}")
         found[key] = (directory, store.summary())
-    pooled = PooledRecords(
-        planned_epochs={key: config.epochs for key, config in expected.items()},
-        order=list(expected),
-    )
+    pooled = PooledRecords(planned_epochs={key: c.epochs for key, c in expected.items()})
     for key, config in expected.items():
         if key not in found:
             pooled.missing.append(key)
@@ -170,6 +165,7 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     indices), and with ``curricula`` its curricula (realised scenarios), into
     ``target/<run dir name>/``. The epochs kept are those of the manifest as copied (a running
     run may have committed another epoch since it was pooled), every file of them present."""
+    paths = [RunStore.test_failures_path, *([RunStore.curriculum_path] if curricula else [])]
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
@@ -180,10 +176,6 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
             shutil.copyfile(store.test_set_path, kept.test_set_path)
         (kept.root / "epochs.md").write_text(epochs_markdown(epochs))
         for record in epochs:
-            paths = [
-                RunStore.test_failures_path,
-                *([RunStore.curriculum_path] if curricula else []),
-            ]
             for path in paths:
                 source = path(store, record.epoch)
                 if source.exists():
