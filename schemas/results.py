@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from schemas import metrics as M
 from schemas.config import RunConfig
@@ -102,6 +102,38 @@ class TrainStats(_Record):
     )
     adversary_steps: int = Field(0, ge=0, description="Adversary training steps this epoch.")
     seconds: float = Field(ge=0)
+
+
+class CurriculumRetest(_Record):
+    """An epoch's curriculum replayed by the policy it was searched against (the epoch
+    before's) and by the policy trained on it (the epoch's own): which of its scenarios each
+    fails, and which of them training played. Indices are into the curriculum."""
+
+    epoch: int = Field(ge=1, description="The epoch whose curriculum this is.")
+    scenarios: int = Field(ge=1, description="Size of the curriculum.")
+    order: list[int] = Field(
+        description="The curriculum's indices in the order training meets them (its "
+        "consumption rule's order)."
+    )
+    played: int = Field(
+        ge=0,
+        description="How many of them, from the first in that order, a training episode "
+        "started on (the rest training never met).",
+    )
+    failed_before: list[int] = Field(description="Failed by the epoch before's policy.")
+    failed_after: list[int] = Field(description="Failed by the epoch's policy, trained on it.")
+
+    @model_validator(mode="after")
+    def _indices(self) -> CurriculumRetest:
+        if sorted(self.order) != list(range(self.scenarios)):
+            raise ValueError(f"order: not a permutation of the {self.scenarios} scenarios")
+        if self.played > self.scenarios:
+            raise ValueError(f"played: {self.played} of {self.scenarios} scenarios")
+        for name in ("failed_before", "failed_after"):
+            indices = getattr(self, name)
+            if len(set(indices)) != len(indices) or not set(indices) <= set(self.order):
+                raise ValueError(f"{name}: indices repeated or outside the curriculum")
+        return self
 
 
 class EpochRecord(_Record):

@@ -8,12 +8,15 @@ or of another config fails here (the pooling refuses it). A partial table (of an
 stopped or still running: its ``results.md`` says "Partial tables" and which runs it leaves out
 or has unfinished) is rebuilt with ``--partial`` (and ``--unfinished``), and must name the same
 gaps. A ``failures.md`` beside a ``runs/`` folder is what ``gcurriculum failures runs/*`` prints
-on its records. A script committed beside the table it prints (``<name>.py`` and ``<name>.md``)
+on its records, a ``retest.md`` what ``gcurriculum retest runs/*`` prints on the curriculum
+retests they keep (both with ``--from-epoch N`` where the table begins "Epochs N on."). A script
+committed beside the table it prints (``<name>.py`` and ``<name>.md``)
 must print that table again.
 """
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -72,13 +75,38 @@ def test_some_experiment_keeps_its_failure_lists() -> None:
     assert FAILURE_TABLES, "no folder under docs/results holds failures.md and runs/"
 
 
+def _records_table(folder: Path, command: str) -> tuple[str, str]:
+    """What ``gcurriculum <command> <folder>/runs/*`` prints (with ``--from-epoch N`` when the
+    committed ``<command>.md`` begins "Epochs N on."), and that committed table."""
+    published = (ROOT / folder / f"{command}.md").read_text()
+    runs = sorted(str(p) for p in (ROOT / folder / "runs").iterdir() if p.is_dir())
+    since = re.match(r"Epochs (\d+) on\.\n", published)
+    options = ["--from-epoch", since[1]] if since else []
+    result = CliRunner().invoke(app, [command, *runs, *options])
+    assert result.exit_code == 0, result.output
+    return result.stdout, published
+
+
 @pytest.mark.parametrize("folder", FAILURE_TABLES, ids=str)
 def test_the_failure_table_is_rebuilt_from_its_records(folder: Path) -> None:
     """``gcurriculum failures <folder>/runs/*`` prints ``<folder>/failures.md``."""
-    runs = sorted(str(p) for p in (ROOT / folder / "runs").iterdir() if p.is_dir())
-    result = CliRunner().invoke(app, ["failures", *runs])
-    assert result.exit_code == 0, result.output
-    assert result.output == (ROOT / folder / "failures.md").read_text()
+    printed, published = _records_table(folder, "failures")
+    assert printed == published
+
+
+RETEST_TABLES = sorted(
+    p.parent.relative_to(ROOT)
+    for p in (ROOT / "docs" / "results").rglob("retest.md")
+    if (p.parent / "runs").is_dir()
+)
+
+
+@pytest.mark.parametrize("folder", RETEST_TABLES, ids=str)
+def test_the_retest_table_is_rebuilt_from_its_records(folder: Path) -> None:
+    """``gcurriculum retest <folder>/runs/*`` prints ``<folder>/retest.md`` from the retests
+    the records keep (a record cannot replay: it has no policies)."""
+    printed, published = _records_table(folder, "retest")
+    assert printed == published
 
 
 SCRIPTS = sorted(

@@ -14,7 +14,7 @@ from flows.console import err, out
 from schemas.presets import ConfigError, format_validation_error
 
 if TYPE_CHECKING:
-    pass
+    from schemas.results import CurriculumRetest
 
 app = typer.Typer()
 
@@ -183,26 +183,104 @@ def report(
     out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
 
 
+FromEpoch = Annotated[
+    int,
+    typer.Option(
+        "--from-epoch",
+        min=1,
+        help="Leave out the epochs before this one (a run's early, unconverged policies).",
+    ),
+]
+
+
 @app.command()
 def failures(
     run_dirs: Annotated[
         list[Path], typer.Argument(help="Run directories or records, scored on one test set.")
     ],
+    from_epoch: FromEpoch = 1,
 ) -> None:
     """Which test scenarios the runs' policies fail: the floor, whether failures persist into
     the next epoch or are shared across runs, and how the GA's bred scenarios fail."""
-    from gc_lib.results.failure_overlap import overlap_markdown, run_failures
+    from gc_lib.results.failure_overlap import overlap_markdown
+
+    runs = _failure_lists(run_dirs, from_epoch)
+    if from_epoch > 1:
+        out.print(f"Epochs {from_epoch} on.\n", highlight=False)
+    out.print(overlap_markdown(runs), end="", highlight=False, markup=False, soft_wrap=True)
+
+
+@app.command()
+def retest(
+    run_dirs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Run directories of gc or its variants (they hold the policies), or records "
+            "of runs retested before; runs of other methods are left out."
+        ),
+    ],
+    from_epoch: FromEpoch = 1,
+) -> None:
+    """Does training on a curriculum fix its scenarios? Each epoch's curriculum replayed by
+    the frozen policy it was searched against and by the policy trained on it; writes
+    epochs/NNNN/curriculum_retest.json in each run directory and prints the table."""
+    from gc_lib.results.curriculum_retest import (
+        RetestRow,
+        replays_curricula,
+        retest_markdown,
+        retest_run,
+    )
+    from gc_lib.results.failure_overlap import floor, persistence
+    from gc_lib.results.run_store import RunDirError, RunStore
+
+    runs = _failure_lists(run_dirs, max(from_epoch - 1, 1))
+    methods = [RunStore(d).read_manifest().config.method for d in run_dirs]
+    for directory, method in zip(run_dirs, methods, strict=True):
+        if not replays_curricula(method):
+            err.print(f"left out: {directory} (a {method} run: no GA curricula)", highlight=False)
+    picked = [i for i, method in enumerate(methods) if replays_curricula(method)]
+    if not picked:
+        raise fail("run_dirs: none is a run of gc or its variants")
+    run_dirs, runs = [run_dirs[i] for i in picked], [runs[i] for i in picked]
+    retests = []
+    for directory in run_dirs:
+
+        def done(retest: CurriculumRetest, name: str = directory.name) -> None:
+            err.print(f"{name}: epoch {retest.epoch} retested", highlight=False)
+
+        try:
+            retests.append(retest_run(directory, from_epoch, done))
+        except RunDirError as error:
+            raise fail(f"run_dirs: {str(error).removeprefix('run_dir: ')}") from None
+    low = floor(runs)
+    rows = []
+    for label in dict.fromkeys(r.label for r in runs):
+        mine = [i for i, r in enumerate(runs) if r.label == label]
+        held = persistence([runs[i] for i in mine], low)
+        rows.append(RetestRow(label, [t for i in mine for t in retests[i]], held))
+    if from_epoch > 1:
+        out.print(f"Epochs {from_epoch} on.\n", highlight=False)
+    out.print(retest_markdown(rows), end="", highlight=False, markup=False, soft_wrap=True)
+
+
+def _failure_lists(run_dirs: list[Path], from_epoch: int) -> list:
+    """The runs' test-failure lists (`failure_overlap.run_failures`) from ``from_epoch`` on,
+    on one test set; a usage error naming the run otherwise."""
+    from gc_lib.results.failure_overlap import run_failures
     from gc_lib.results.run_store import RunDirError
 
     try:
-        runs = [run_failures(directory) for directory in run_dirs]
+        runs = [run_failures(directory).since(from_epoch) for directory in run_dirs]
     except RunDirError as error:
         message = str(error).removeprefix("run_dir: ")
         raise fail(f"run_dirs: {message}") from None
+    for directory, run in zip(run_dirs, runs, strict=True):
+        if not run.by_epoch:
+            raise fail(f"from_epoch: {directory} has no epoch from {from_epoch} on")
     if len({r.scenarios for r in runs}) > 1:
         sizes = ", ".join(f"{d}: {r.scenarios}" for d, r in zip(run_dirs, runs, strict=True))
         raise fail(f"run_dirs: scored on test sets of different sizes ({sizes})")
-    out.print(overlap_markdown(runs), end="", highlight=False, markup=False, soft_wrap=True)
+    return runs
 
 
 def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:

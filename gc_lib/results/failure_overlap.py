@@ -42,6 +42,16 @@ class RunFailures:
     searches: dict[int, SearchStats] = field(default_factory=dict)
     """The GA's statistics of each epoch it searched more than one generation."""
 
+    def since(self, epoch: int) -> RunFailures:
+        """The same run from ``epoch`` on (its earlier, unconverged epochs left out)."""
+        return RunFailures(
+            self.label,
+            self.seed,
+            self.scenarios,
+            {e: f for e, f in self.by_epoch.items() if e >= epoch},
+            {e: s for e, s in self.searches.items() if e >= epoch},
+        )
+
 
 def run_failures(run_dir: Path) -> RunFailures:
     """The failure lists of a run (or record), checked against its manifest: every committed

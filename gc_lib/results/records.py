@@ -160,12 +160,17 @@ def check_pooled(runs: list[RunSummary]) -> list[str]:
 
 
 def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = False) -> None:
-    """Copy each run's manifest, its per-epoch table (``epochs.md``), test set and which test
+    """Copy each run's manifest, its per-epoch table (``epochs.md``), test set, which test
     scenarios each epoch's policy failed (``epochs/NNNN/test_failures.json``, a list of
-    indices), and with ``curricula`` its curricula (realised scenarios), into
-    ``target/<run dir name>/``. The epochs kept are those of the manifest as copied (a running
-    run may have committed another epoch since it was pooled), every file of them present."""
-    paths = [RunStore.test_failures_path, *([RunStore.curriculum_path] if curricula else [])]
+    indices), its curricula's retests where `gcurriculum retest` made them, and with
+    ``curricula`` its curricula (realised scenarios), into ``target/<run dir name>/``. The
+    epochs kept are those of the manifest as copied (a running run may have committed another
+    epoch since it was pooled), every file of them present."""
+    paths = [
+        RunStore.test_failures_path,
+        RunStore.curriculum_retest_path,
+        *([RunStore.curriculum_path] if curricula else []),
+    ]
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)

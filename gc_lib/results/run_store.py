@@ -14,7 +14,8 @@ Layout::
                              train_stats.json, test_failures.json (which test scenarios
                              failed), and search_state.json for methods with state across
                              epochs (SPDL, FPO, POET); the evaluation goes into the manifest's
-                             epoch record, built from these stats
+                             epoch record, built from these stats; curriculum_retest.json
+                             once `gcurriculum retest` has replayed the curriculum
       ...
 
 An epoch counts only once the manifest lists it; everything after the last committed epoch is
@@ -41,6 +42,7 @@ from gc_lib.system.durable import write_atomic
 from schemas import Curriculum, Genome
 from schemas.presets import format_validation_error
 from schemas.results import (
+    CurriculumRetest,
     EpochRecord,
     EvaluationResult,
     RunManifest,
@@ -216,6 +218,17 @@ class RunStore:
     def read_test_failures(self, epoch: int) -> list[int]:
         path = self.test_failures_path(epoch)
         return json.loads(path.read_text()) if path.exists() else []
+
+    def curriculum_retest_path(self, epoch: int) -> Path:
+        return self.epoch_dir(epoch) / "curriculum_retest.json"
+
+    def write_curriculum_retest(self, retest: CurriculumRetest) -> None:
+        """The epoch's curriculum as replayed before and after training on it."""
+        self.write_model(self.curriculum_retest_path(retest.epoch), retest)
+
+    def read_curriculum_retest(self, epoch: int) -> CurriculumRetest | None:
+        path = self.curriculum_retest_path(epoch)
+        return CurriculumRetest.model_validate_json(path.read_text()) if path.exists() else None
 
     def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
         self.write_model(self.ga_stats_path(epoch), stats)

@@ -18,8 +18,11 @@ from typer.testing import CliRunner
 
 from flows.cli import app
 from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.results.run_store import RunStore
 from schemas import Genome
 from schemas.presets import build_config
+from schemas.results import CurriculumRetest
+from tests.records import write_record
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -64,6 +67,7 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["report", "broken", "--out", "rep"], "broken/manifest.json: not valid JSON (EOF"),
         (["failures", "broken"], "run_dirs: broken/manifest.json: not valid JSON (EOF"),
         (["failures", "adir"], "run_dirs: no manifest.json in adir"),
+        (["retest", "broken"], "run_dirs: broken/manifest.json: not valid JSON (EOF"),
         (["evaluate", "--checkpoint", "broken"], "checkpoint: broken/manifest.json: not valid"),
         (["resume", "broken"], "broken/manifest.json: not valid JSON"),
         (["replay", "adir", "--checkpoint", "x.zip"], "genome_file: adir cannot be read"),
@@ -126,6 +130,43 @@ def test_bad_input_from_the_installed_command_is_one_line(tmp_path, args, messag
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert lines == [lines[0]] and lines[0].startswith("error: ") and message in lines[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_retest_tabulates_the_ga_runs_and_leaves_the_others_out(tmp_path) -> None:
+    gc, base = (
+        write_record(tmp_path, build_config("lunar-lander", "smoke", method=m, seed=0), 3)
+        for m in ("gc", "base")
+    )
+    failed = {1: range(10), 2: [*range(5), *range(10, 25)], 3: range(10, 40)}  # 10 e of 100
+    for root in (gc, base):
+        for epoch, indices in failed.items():
+            RunStore(root).write_test_failures(epoch, list(indices))
+    for epoch in (1, 2, 3):  # retested before: the record holds what the replays found
+        RunStore(gc).write_curriculum_retest(
+            CurriculumRetest(
+                epoch=epoch,
+                scenarios=4,
+                order=[0, 1, 2, 3],
+                played=2,
+                failed_before=[0, 1, 2, 3],
+                failed_after=[1, 3],
+            )
+        )
+    runner = CliRunner()
+    result = runner.invoke(app, ["retest", str(gc), str(base), "--from-epoch", "2"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.startswith("Epochs 2 on.\n")
+    # epochs 2 and 3; no floor (no scenario fails at all 3 epochs); of the test failures of
+    # epochs 1 and 2, 5 of 10 and 15 of 20 are failed again at the next epoch
+    assert "| gc | 2 | 8 | 100.0 % (8 / 8) | 50.0 % (2 / 4) | 50.0 % (2 / 4) |" in result.stdout
+    assert "| 66.7 % (20 / 30) | 50 % (50-50) |" in result.stdout
+    assert f"left out: {base} (a base run: no GA curricula)" in result.stderr
+    only_base = runner.invoke(app, ["retest", str(base)])
+    assert only_base.exit_code == 2
+    assert "run_dirs: none is a run of gc or its variants" in only_base.stderr
+    late = runner.invoke(app, ["failures", str(gc), "--from-epoch", "4"])
+    assert late.exit_code == 2
+    assert f"from_epoch: {gc} has no epoch from 4 on" in late.stderr
 
 
 def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> None:

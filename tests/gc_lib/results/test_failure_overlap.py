@@ -77,3 +77,12 @@ def test_a_record_must_list_each_epochs_failures_as_its_manifest_counts(tmp_path
     run = run_failures(root)
     assert (run.label, run.seed, run.scenarios) == ("gc", 0, 100)
     assert [len(run.by_epoch[e]) for e in (1, 2)] == [10, 20]
+
+
+def test_since_leaves_out_the_early_epochs_and_their_pairs() -> None:
+    run = _run("base", 0, {0, 1}, {0, 2}, {2, 3})
+    later = run.since(2)
+    assert sorted(later.by_epoch) == [2, 3] and later.by_epoch[2] == {0, 2}
+    kept = persistence([later])
+    assert (kept.failed, kept.kept) == (2, 1)  # only epoch 2 -> 3: 2 kept, 0 not
+    assert (later.label, later.seed, later.scenarios) == ("base", 0, 10)

@@ -1,0 +1,235 @@
+"""Does training on a curriculum fix its scenarios? Each epoch's curriculum replayed by the
+policy it was searched against and by the policy trained on it.
+
+A GC-family epoch searches failures of the frozen policy of the epoch before and trains on
+them. Replaying the curriculum with that frozen policy should fail it again (rollouts are
+deterministic: a share below 100 % is a curriculum padded with scenarios that did not fail);
+replaying it with the epoch's own policy says how many of its failures the training fixed.
+Training seldom meets the whole curriculum (an epoch's steps run out), so the scenarios it
+played and those it never met are a control group inside one curriculum: if the played ones
+are fixed no more often than the unplayed ones, the gradient steps on a failure do not fix
+that failure; whatever the epoch fixed, it fixed for scenarios in general. The same run's test
+failures of the epoch before, failed again by the epoch's policy (`failure_overlap`'s
+persistence), are the held-out comparison.
+
+`retest_run` plays it for a run directory (it needs the policies) and writes
+``epochs/NNNN/curriculum_retest.json`` per epoch, a small file that kept records carry;
+`retest_markdown` tabulates those files of runs or records. ``gcurriculum retest`` does both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import astuple, dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import fisher_exact
+
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.methods.genetic import GeneticCurriculum
+from gc_lib.methods.method import training_schedule
+from gc_lib.methods.registry import get_method
+from gc_lib.results.failure_overlap import Persistence
+from gc_lib.results.run_store import RunDirError, RunStore
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.evaluation import play
+from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.schedules import curriculum_of
+from schemas import Curriculum
+from schemas.config import RunConfig
+from schemas.results import CurriculumRetest, EpochRecord
+
+BOUNDARY = 10
+"""Scenarios each side of where training stopped in the curriculum's order: the last ones it
+played and the first ones it did not, about as old in the search (a curriculum in generation
+order puts the earliest-found first, so played against unplayed as a whole also compares
+early against late finds), as many on both sides of one epoch (fewer where one side is
+shorter). Pooled over epochs, played against unplayed as a whole would also weigh epochs
+apart: an epoch whose policy fails quickly plays more of its curriculum in its steps."""
+
+
+def training_order(config: RunConfig, curriculum: Curriculum) -> list[int]:
+    """The order in which the epoch's training meets the curriculum's scenarios
+    (`training_schedule`: its consumption rule)."""
+    schedule = curriculum_of(training_schedule(config, curriculum.epoch, curriculum.scenarios))
+    return list(range(len(curriculum.scenarios))) if schedule is None else schedule.order
+
+
+def replays_curricula(method: str) -> bool:
+    """Whether runs of ``method`` train on GA curricula (gc and its variants), which
+    `retest_run` replays."""
+    return isinstance(get_method(method), GeneticCurriculum)
+
+
+def retest_run(
+    run_dir: Path,
+    from_epoch: int = 1,
+    done: Callable[[CurriculumRetest], None] | None = None,
+) -> list[CurriculumRetest]:
+    """Replay each committed epoch's curriculum (from ``from_epoch`` on) with the epoch
+    before's policy and the epoch's own, and write what failed (`RunStore.
+    write_curriculum_retest`); epochs retested before are read, not replayed. `RunDirError`
+    for a run of a method without GA curricula or an epoch whose curriculum or policy is gone."""
+    store = RunStore(run_dir)
+    manifest = store.read_manifest()
+    config = manifest.config
+    if not replays_curricula(config.method):
+        raise RunDirError(
+            f"run_dir: {run_dir} is a {config.method} run; retest replays the curricula of "
+            "gc and its variants"
+        )
+    retests = []
+    for record in manifest.epochs:
+        if record.epoch < from_epoch:
+            continue
+        retest = store.read_curriculum_retest(record.epoch) or _replay(store, config, record)
+        if retest is None:
+            continue
+        store.write_curriculum_retest(retest)
+        retests.append(retest)
+        if done is not None:
+            done(retest)
+    return retests
+
+
+def _replay(store: RunStore, config: RunConfig, record: EpochRecord) -> CurriculumRetest | None:
+    """One epoch's curriculum played by the policy before and after; None if it is empty."""
+    epoch = record.epoch
+    for path in (
+        store.curriculum_path(epoch),
+        store.policy_path(epoch - 1),
+        store.policy_path(epoch),
+    ):
+        if not path.exists():
+            raise RunDirError(f"run_dir: {path} does not exist (retest needs the run directory)")
+    curriculum = store.read_curriculum(epoch)
+    scenarios = curriculum.scenarios
+    if not scenarios:
+        return None
+    before, after = (
+        SB3Policy(load_agent(config.agent, store.epoch_dir(e))) for e in (epoch - 1, epoch)
+    )
+    results = play(
+        config.benchmark,
+        [(before, scenarios), (after, scenarios)],
+        env_kwargs(config),
+        config.rollout_envs,
+    )
+    failed_before, failed_after = ([i for i, r in enumerate(rs) if r.failed] for rs in results)
+    return CurriculumRetest(
+        epoch=epoch,
+        scenarios=len(scenarios),
+        order=training_order(config, curriculum),
+        played=round((record.train.curriculum_coverage or 0.0) * len(scenarios)),
+        failed_before=failed_before,
+        failed_after=failed_after,
+    )
+
+
+@dataclass(frozen=True)
+class RetestCounts:
+    """A row's retested curricula, summed over epochs: failures of the frozen policy, and how
+    many of them the trained policy failed again, for the scenarios training played and for
+    those it never met, in all and within `BOUNDARY` of where training stopped."""
+
+    epochs: int = 0
+    scenarios: int = 0
+    failed_before: int = 0
+    played: int = 0
+    played_kept: int = 0
+    unplayed: int = 0
+    unplayed_kept: int = 0
+    last_played: int = 0
+    last_played_kept: int = 0
+    first_unplayed: int = 0
+    first_unplayed_kept: int = 0
+
+    def __add__(self, other: RetestCounts) -> RetestCounts:
+        return RetestCounts(*(a + b for a, b in zip(astuple(self), astuple(other), strict=True)))
+
+
+def counts(retest: CurriculumRetest) -> RetestCounts:
+    """One epoch's retest as counts (only the frozen policy's failures count)."""
+    before, after = set(retest.failed_before), set(retest.failed_after)
+    k = retest.played
+    w = min(BOUNDARY, k, retest.scenarios - k)  # as many each side: every epoch weighs the same
+    groups = (
+        retest.order[:k],
+        retest.order[k:],
+        retest.order[k - w : k],
+        retest.order[k : k + w],
+    )
+    cells = []
+    for group in groups:
+        failed = before.intersection(group)
+        cells += [len(failed), len(failed & after)]
+    return RetestCounts(1, retest.scenarios, len(before), *cells)
+
+
+@dataclass(frozen=True)
+class RetestRow:
+    """One row of the table: its runs' retests, and their held-out comparison over the same
+    epochs (`failure_overlap.persistence` of their test failures)."""
+
+    label: str
+    retests: Sequence[CurriculumRetest]
+    held_out: Persistence
+
+
+def _fisher(total: RetestCounts) -> str:
+    """Two-sided Fisher's exact p of failed-again among the last played against the first not
+    played; a dash without both groups."""
+    if not (total.last_played and total.first_unplayed):
+        return "—"
+    table = [
+        [total.last_played_kept, total.last_played - total.last_played_kept],
+        [total.first_unplayed_kept, total.first_unplayed - total.first_unplayed_kept],
+    ]
+    return f"{fisher_exact(table).pvalue:.2f}"
+
+
+def retest_markdown(rows: Sequence[RetestRow]) -> str:
+    """Per row: the frozen policy's share of its own curriculum failed, the share of those
+    failures the trained policy fails again (played and not, in all and at the boundary), the
+    same for the frozen policy's test failures, and how that share swings from epoch to epoch."""
+
+    def share(kept: int, of: int) -> str:
+        return f"{100 * kept / of:.1f} % ({kept} / {of})" if of else "— (0 / 0)"
+
+    lines = [
+        "Each epoch's curriculum replayed by the policy it was searched against (*frozen "
+        "fails*: the share of the curriculum it fails) and by the policy trained on it: of the "
+        "frozen policy's failures, the share the trained policy fails again, among the "
+        "scenarios a training episode played and among those training never met, in all and "
+        f"for up to {BOUNDARY} each side of where training stopped in the curriculum's order, "
+        "as many on both sides of an epoch (*last played*, *first not played*: about as old "
+        "in the search; *p*: Fisher's exact test of the two, two-sided); *test*: the same "
+        "for the frozen policy's failures on the held-out test set (without the floor); "
+        "*per epoch*: the share of the frozen policy's curriculum failures failed again, its "
+        "median and range over the epochs.",
+        "",
+        "| row | epochs | scenarios | frozen fails | played | not played | last played "
+        "| first not played | p | test | per epoch |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for row in rows:
+        each = [counts(r) for r in row.retests]
+        total = sum(each, RetestCounts())
+        again = [
+            100 * (c.played_kept + c.unplayed_kept) / c.failed_before
+            for c in each
+            if c.failed_before
+        ]
+        swing = f"{np.median(again):.0f} % ({min(again):.0f}-{max(again):.0f})" if again else "—"
+        held = row.held_out
+        lines.append(
+            f"| {row.label} | {total.epochs} | {total.scenarios} "
+            f"| {share(total.failed_before, total.scenarios)} "
+            f"| {share(total.played_kept, total.played)} "
+            f"| {share(total.unplayed_kept, total.unplayed)} "
+            f"| {share(total.last_played_kept, total.last_played)} "
+            f"| {share(total.first_unplayed_kept, total.first_unplayed)} "
+            f"| {_fisher(total)} | {share(held.kept, held.failed)} | {swing} |"
+        )
+    return "\n".join(lines) + "\n"
