@@ -88,6 +88,10 @@ EPOCH_SECONDS = _m("timing/epoch_seconds", "The three together.")
 TRAIN_EPISODES = _m("training/episodes", "Training episodes played.")
 TRAIN_FAILURE_RATE = _m("training/failure_rate", "Share of training episodes that failed.")
 COVERAGE = _m("training/coverage", "Share of the curriculum played in training.")
+CURRICULUM_FAILED_AGAIN = _m(
+    "training/curriculum_failed_again",
+    "Of the curriculum's scenarios the frozen policy failed, the share the trained one fails.",
+)
 TRAIN_DISTANCE = _m(
     "training/genetic_distance", "Mean distance between consecutive training scenarios."
 )

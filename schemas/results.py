@@ -123,6 +123,13 @@ class CurriculumRetest(_Record):
     failed_before: list[int] = Field(description="Failed by the epoch before's policy.")
     failed_after: list[int] = Field(description="Failed by the epoch's policy, trained on it.")
 
+    @property
+    def failed_again(self) -> float | None:
+        """Of the frozen policy's failures in the curriculum, the share the trained policy
+        fails too (None: the frozen policy failed none)."""
+        before = set(self.failed_before)
+        return len(before.intersection(self.failed_after)) / len(before) if before else None
+
     @model_validator(mode="after")
     def _indices(self) -> CurriculumRetest:
         if sorted(self.order) != list(range(self.scenarios)):
@@ -148,6 +155,14 @@ class EpochRecord(_Record):
     )
     eval_seconds: float = Field(ge=0)
     env_steps_total: int = Field(ge=0, description="Training + GA env steps since the start.")
+    curriculum_failed_again: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="Of the curriculum scenarios the frozen policy (the epoch before's) fails, "
+        "the share the epoch's policy fails too (`CurriculumRetest.failed_again`); None "
+        "without a GA curriculum or a failure in it.",
+    )
 
     def metrics(self) -> dict[str, float]:
         """The per-epoch MLflow metrics (logged with ``step=epoch``), named as
@@ -182,6 +197,8 @@ class EpochRecord(_Record):
         }
         if train.curriculum_coverage is not None:
             out[M.COVERAGE] = train.curriculum_coverage
+        if self.curriculum_failed_again is not None:
+            out[M.CURRICULUM_FAILED_AGAIN] = self.curriculum_failed_again
         if self.validation is not None:
             out[M.VALIDATION_FAILURE_RATE] = self.validation.failure_rate
             out[M.VALIDATION_REWARD] = self.validation.mean_reward

@@ -15,6 +15,7 @@ from prefect.cache_policies import NO_CACHE
 
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.methods.registry import check, get_method
+from gc_lib.results.curriculum_retest import replays_curricula, retest_of
 from gc_lib.results.policy_source import checkpoint_dir
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
@@ -223,9 +224,18 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     start = time.perf_counter()
     policy = epoch_policy(config, store, epoch)
     jobs = [(policy, store.read_test_set()), (policy, store.read_validation_set())]
-    results, validation_results = play(
+    curriculum = store.read_curriculum(epoch) if replays_curricula(config.method) else None
+    if curriculum is not None and curriculum.scenarios:  # replayed before and after training
+        frozen = epoch_policy(config, store, epoch - 1)
+        jobs += [(frozen, curriculum.scenarios), (policy, curriculum.scenarios)]
+    results, validation_results, *replays = play(
         config.benchmark, jobs, env_kwargs(config), config.rollout_envs
     )
+    if curriculum is not None and replays:
+        train = store.read_train_stats(epoch)
+        store.write_curriculum_retest(retest_of(config, curriculum, train, *replays))
+    else:  # none, nor one left by an attempt at this epoch before a rollback
+        store.curriculum_retest_path(epoch).unlink(missing_ok=True)
     validation = summarize(validation_results) if validation_results else None
     evaluation = summarize(results)
     store.write_test_failures(epoch, [i for i, r in enumerate(results) if r.failed])
@@ -237,7 +247,7 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
         failures = [(i, r) for i, r in enumerate(results) if r.failed][: config.render_failures]
         render_failures(handle.mlflow_run_id, epoch, policy, failures, env_kwargs(config), logger)
     logger.info(
-        "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s",
+        "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s%s",
         epoch,
         config.epochs,
         100 * evaluation.failure_rate,
@@ -246,6 +256,9 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
         evaluation.reward_stderr,
         ", ".join(f"{k} {v}" for k, v in evaluation.outcomes.items()),
         f" · validation {100 * validation.failure_rate:.1f}%" if validation else "",
+        ""
+        if record.curriculum_failed_again is None
+        else f" · curriculum failed again {100 * record.curriculum_failed_again:.0f}%",
     )
     return record
 

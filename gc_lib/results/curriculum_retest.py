@@ -12,9 +12,11 @@ that failure; whatever the epoch fixed, it fixed for scenarios in general. The s
 failures of the epoch before, failed again by the epoch's policy (`failure_overlap`'s
 persistence), are the held-out comparison.
 
-`retest_run` plays it for a run directory (it needs the policies) and writes
-``epochs/NNNN/curriculum_retest.json`` per epoch, a small file that kept records carry;
-`retest_markdown` tabulates those files of runs or records. ``gcurriculum retest`` does both.
+Every GC-family epoch writes ``epochs/NNNN/curriculum_retest.json`` as it is evaluated
+(`retest_of`; its share failed again is the metric ``training/curriculum_failed_again``);
+`retest_run` replays it for the epochs of a run directory that lack it (runs made before, from
+their policies), and kept records carry the files; `retest_markdown` tabulates them.
+``gcurriculum retest`` does both.
 """
 
 from __future__ import annotations
@@ -35,10 +37,11 @@ from gc_lib.results.run_store import RunDirError, RunStore
 from gc_lib.rl.agents import load_agent
 from gc_lib.rl.evaluation import play
 from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.rollout import EpisodeResult
 from gc_lib.rl.schedules import curriculum_of
 from schemas import Curriculum
 from schemas.config import RunConfig
-from schemas.results import CurriculumRetest, EpochRecord
+from schemas.results import CurriculumRetest, EpochRecord, TrainStats
 
 BOUNDARY = 10
 """Scenarios each side of where training stopped in the curriculum's order: the last ones it
@@ -116,14 +119,27 @@ def _replay(store: RunStore, config: RunConfig, record: EpochRecord) -> Curricul
         env_kwargs(config),
         config.rollout_envs,
     )
-    failed_before, failed_after = ([i for i, r in enumerate(rs) if r.failed] for rs in results)
+    return retest_of(config, curriculum, record.train, *results)
+
+
+def retest_of(
+    config: RunConfig,
+    curriculum: Curriculum,
+    train: TrainStats,
+    before: Sequence[EpisodeResult],
+    after: Sequence[EpisodeResult],
+) -> CurriculumRetest:
+    """The retest of ``curriculum`` from its scenarios' episodes under the frozen policy
+    (``before``) and the policy trained on it (``after``), with what training played (its
+    order and ``train``'s coverage)."""
+    scenarios = len(curriculum.scenarios)
     return CurriculumRetest(
-        epoch=epoch,
-        scenarios=len(scenarios),
+        epoch=curriculum.epoch,
+        scenarios=scenarios,
         order=training_order(config, curriculum),
-        played=round((record.train.curriculum_coverage or 0.0) * len(scenarios)),
-        failed_before=failed_before,
-        failed_after=failed_after,
+        played=round((train.curriculum_coverage or 0.0) * scenarios),
+        failed_before=[i for i, r in enumerate(before) if r.failed],
+        failed_after=[i for i, r in enumerate(after) if r.failed],
     )
 
 

@@ -15,7 +15,8 @@ Layout::
                              failed), and search_state.json for methods with state across
                              epochs (SPDL, FPO, POET); the evaluation goes into the manifest's
                              epoch record, built from these stats; curriculum_retest.json
-                             once `gcurriculum retest` has replayed the curriculum
+                             for GC-family methods (the curriculum replayed by the policy
+                             before and after training on it)
       ...
 
 An epoch counts only once the manifest lists it; everything after the last committed epoch is
@@ -233,6 +234,9 @@ class RunStore:
     def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
         self.write_model(self.ga_stats_path(epoch), stats)
 
+    def read_train_stats(self, epoch: int) -> TrainStats:
+        return TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
+
     def write_train_stats(self, epoch: int, stats: TrainStats) -> None:
         self.write_model(self.train_stats_path(epoch), stats)
 
@@ -243,9 +247,10 @@ class RunStore:
         validation: EvaluationResult | None,
         eval_seconds: float,
     ) -> EpochRecord:
-        """Commit ``epoch`` from its evaluation and the search and training stats on disk."""
+        """Commit ``epoch`` from its evaluation and the search and training stats (and the
+        curriculum's retest, if any) on disk."""
         ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
-        train = TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
+        train = self.read_train_stats(epoch)
         manifest = self.read_manifest()
         previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0
         record = EpochRecord(
@@ -256,6 +261,9 @@ class RunStore:
             validation=validation,
             eval_seconds=eval_seconds,
             env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
+            curriculum_failed_again=retest.failed_again
+            if (retest := self.read_curriculum_retest(epoch))
+            else None,
         )
         self.commit_epoch(record)
         return record

@@ -15,9 +15,12 @@ from mlflow import MlflowClient
 
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.benchmarks import make_env
-from gc_lib.genome.seeding import VALIDATION_SEED_BASE
+from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.genome.seeding import VALIDATION_SEED_BASE, stream
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
+from gc_lib.rl.evaluation import play
+from gc_lib.rl.policies import SB3Policy
 from gc_lib.system.code_version import code_version
 from schemas import Curriculum
 from schemas import metrics as M
@@ -39,6 +42,7 @@ EPOCH_METRICS = (
     M.FALLBACK_SHARE,
     M.TRAIN_DISTANCE,
     M.COVERAGE,
+    M.CURRICULUM_FAILED_AGAIN,
     M.VALIDATION_FAILURE_RATE,
     M.VALIDATION_REWARD,
     M.ENV_STEPS_TOTAL,
@@ -87,6 +91,26 @@ def test_smoke_run_lands_metrics_curricula_and_a_loadable_model(mlflow_store: Pa
         assert record.ga.curriculum_size == record.ga.extra["curriculum_target"]
         assert 1 <= record.ga.curriculum_size <= config.ga.curriculum_size
         assert record.validation is not None and record.validation.episodes == 4
+        # the curriculum replayed by the frozen policy and the trained one, as `play` gives
+        retest = store.read_curriculum_retest(record.epoch)
+        assert retest is not None and retest.scenarios == len(curriculum.genomes)
+        shuffled = stream(config.seed, "order", record.epoch).permutation(retest.scenarios)
+        assert retest.order == shuffled.tolist()  # sized consumption plays them shuffled
+        assert retest.played == round(record.train.curriculum_coverage * retest.scenarios)
+        replays = play(
+            config.benchmark,
+            [
+                (SB3Policy(load_agent(config.agent, store.epoch_dir(e))), curriculum.scenarios)
+                for e in (record.epoch - 1, record.epoch)
+            ],
+            env_kwargs(config),
+            config.rollout_envs,
+        )
+        assert [retest.failed_before, retest.failed_after] == [
+            [i for i, r in enumerate(rs) if r.failed] for rs in replays
+        ]
+        again = dict(_history(client, run.info.run_id, M.CURRICULUM_FAILED_AGAIN))
+        assert again[record.epoch] == record.curriculum_failed_again == retest.failed_again
     validation = store.read_validation_set()
     test_set = store.read_test_set()
     assert [g.seed for g in validation] == [VALIDATION_SEED_BASE + i for i in range(4)]
