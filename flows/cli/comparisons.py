@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -207,7 +208,26 @@ def failures(
     runs = _failure_lists(run_dirs, from_epoch)
     if from_epoch > 1:
         out.print(f"Epochs {from_epoch} on.\n", highlight=False)
-    out.print(overlap_markdown(runs), end="", highlight=False, markup=False, soft_wrap=True)
+    text = overlap_markdown(runs, _describer(run_dirs[0]))
+    out.print(text, end="", highlight=False, markup=False, soft_wrap=True)
+
+
+def _describer(run_dir: Path) -> Callable[[int], str] | None:
+    """What test scenario *i* of a run (or record) is, in words; None without its test set
+    (the runs share one: each run's test set is the benchmark's first scenarios)."""
+    from gc_lib.results.run_store import RunStore
+    from gc_lib.rl.scenarios import ScenarioSampler
+
+    store = RunStore(run_dir)
+    if not store.test_set_path.exists():
+        return None
+    test_set = store.read_test_set()
+    sampler = ScenarioSampler(store.read_manifest().config.benchmark)
+
+    def describe(index: int) -> str:
+        return sampler.describe(test_set[index])
+
+    return describe
 
 
 @app.command()

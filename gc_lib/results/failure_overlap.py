@@ -17,7 +17,7 @@ finds them). `gcurriculum failures RUN_DIR...` prints it all.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -156,14 +156,17 @@ def across_runs(runs: Sequence[RunFailures], without: frozenset[int] = frozenset
     return Persistence(failed, kept, next_failed, next_scored)
 
 
-def overlap_markdown(runs: Sequence[RunFailures]) -> str:
-    """The floor, and per row the persistence of failures and their overlap across runs."""
+def overlap_markdown(
+    runs: Sequence[RunFailures], describe: Callable[[int], str] | None = None
+) -> str:
+    """The floor, the most failed scenarios per row (with what they are, if ``describe`` says
+    it of a test-set index), and per row the persistence of failures and their overlap across
+    runs."""
     counts, policies = scenario_counts(runs)
     low = _floor(counts, policies, FLOOR_SHARE)
     total = sum(counts.values())
     on_floor = sum(counts[i] for i in low)
     sizes = sorted({r.scenarios for r in runs})
-    most = ", ".join(f"{i} ({100 * n / policies:.0f} %)" for i, n in counts.most_common(6))
     lines = [
         f"{len(runs)} runs, {policies} policies (run × epoch), each on the same "
         f"{' / '.join(map(str, sizes))} test scenarios; {total} failures.",
@@ -171,7 +174,9 @@ def overlap_markdown(runs: Sequence[RunFailures]) -> str:
         f"- Failed by at least {100 * FLOOR_SHARE:.0f} % of the policies (the floor): "
         f"{len(low)} scenario(s) ({', '.join(map(str, sorted(low))) or 'none'}), "
         f"{100 * on_floor / total if total else 0:.1f} % of all failures.",
-        f"- Most failed scenarios (index, share of policies failing it): {most}.",
+        "- Most failed scenarios (index, share of the policies failing it"
+        f"{', what it is' if describe else ''}):",
+        *_most_failed(runs, describe),
         "",
         "Without the floor: a failure at one epoch, failed again at the next epoch of the same "
         "run (*persistence*), against the rate at which any scenario fails at those epochs; "
@@ -189,6 +194,21 @@ def overlap_markdown(runs: Sequence[RunFailures]) -> str:
         cells.append(_cells(across_runs(group, low)) if len(group) > 1 else "— | — | —")
         lines.append(f"| {label} | {len(group)} | {' | '.join(cells)} |")
     return "\n".join(lines) + "\n" + _search_markdown(runs, rows)
+
+
+def _most_failed(runs: Sequence[RunFailures], describe: Callable[[int], str] | None) -> list[str]:
+    """A line per row (and all rows) with its six most failed scenarios (ties: lower index
+    first)."""
+    rows = list(dict.fromkeys(r.label for r in runs))
+    lines = []
+    for label in [*rows, *(["all"] if len(rows) > 1 else [])]:
+        counts, policies = scenario_counts(r for r in runs if label in ("all", r.label))
+        cells = []
+        for index, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))[:6]:
+            what = describe(index) if describe else ""
+            cells.append(f"{index} ({100 * n / policies:.0f} %{f'; {what}' if what else ''})")
+        lines.append(f"  - {label} ({policies} policies): {', '.join(cells) or 'none'}")
+    return lines
 
 
 def _search_markdown(runs: Sequence[RunFailures], rows: Sequence[str]) -> str:

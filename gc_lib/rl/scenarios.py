@@ -9,7 +9,7 @@ are all made this way.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -44,6 +44,12 @@ class ScenarioSampler:
         self._env.reset(options={"genome": genome})
         return self._env.recorded_genome()
 
+    def describe(self, genome: Genome) -> str:
+        """What the scenario does, in words, from the benchmark's reset info: its actuator
+        failure (``main_engine at 63 % from step 47``); empty if the benchmark says none."""
+        _, info = self._env.reset(options={"genome": genome})
+        return failure_text(info)
+
     @property
     def genes_used(self) -> int:
         """Genes of its own the last realised genome consumed (the rest came from its seed)."""
@@ -51,6 +57,19 @@ class ScenarioSampler:
 
     def close(self) -> None:
         self._env.close()
+
+
+def failure_text(info: dict[str, Any]) -> str:
+    """An actuator failure of reset info (``failure_step``, ``failure_severity`` and the failed
+    part's name under ``failure_<part>``) in words; empty without one."""
+    parts = [k for k in info if k.startswith("failure_") and k not in _FAILURE_NUMBERS]
+    if not parts or not info.keys() >= _FAILURE_NUMBERS:
+        return ""
+    severity, step = float(info["failure_severity"]), int(info["failure_step"])
+    return f"{info[parts[0]]} at {100 * severity:.0f} % from step {step}"
+
+
+_FAILURE_NUMBERS = {"failure_step", "failure_severity"}
 
 
 def validation_scenarios(benchmark: str, run_seed: int, size: int) -> list[Genome]:

@@ -16,6 +16,7 @@ from gc_lib.results.failure_overlap import (
     run_failures,
 )
 from gc_lib.results.run_store import RunDirError, RunStore
+from gc_lib.rl.scenarios import ScenarioSampler, failure_text, held_out_scenarios
 from schemas.presets import build_config
 from tests.records import write_record
 
@@ -61,6 +62,22 @@ def test_the_table_has_a_row_per_label_and_all() -> None:
     assert "| base | 2 | 33.3 % (1 / 3) | 16.7 % | 2.0 |" in text
     assert "| gc | 1 | — (0 / 0) | 22.2 % | — | — | — | — |" in text  # one run: no pairs
     assert text.rstrip().splitlines()[-1].startswith("| all | 3 |")
+    # the most failed scenarios per row and over all, described when a describer is given
+    assert "  - base (4 policies): 0 (100 %), 1 (50 %), 2 (25 %)," in text
+    assert "  - all (6 policies): 0 (100 %), 1 (33 %), 2 (33 %)," in text
+    described = overlap_markdown(RUNS, describe=lambda i: f"scenario {i}")
+    assert (
+        "  - gc (2 policies): 0 (100 %; scenario 0), 2 (50 %; scenario 2), 9 (50 %; scen"
+        in described
+    )
+
+
+def test_a_test_scenario_is_described_by_its_failure() -> None:
+    sampler = ScenarioSampler("lunar-lander")
+    assert sampler.describe(held_out_scenarios("lunar-lander", 5)[4]) == (
+        "main_engine at 63 % from step 47"
+    )
+    assert failure_text({"failure_step": 3}) == ""  # no part, no severity: nothing to say
 
 
 def test_a_record_must_list_each_epochs_failures_as_its_manifest_counts(tmp_path: Path) -> None:
