@@ -7,7 +7,14 @@ from pathlib import Path
 from gc_lib.ga.stats import search_stats
 from gc_lib.results.run_store import RunStore
 from schemas.config import RunConfig
-from schemas.results import EpochRecord, EvaluationResult, FinalTest, RunManifest, TrainStats
+from schemas.results import (
+    EpochRecord,
+    EvaluationResult,
+    FinalTest,
+    RunManifest,
+    RunSummary,
+    TrainStats,
+)
 
 
 def evaluation(
@@ -71,3 +78,25 @@ def write_record(root: Path, config: RunConfig, epochs: int | None = None, name:
         )
     store.write_manifest(manifest)
     return store.root
+
+
+def summary(
+    label: str,
+    seed: int,
+    epochs: list[EpochRecord],
+    final_test: FinalTest | None = None,
+    method: str | None = None,
+) -> RunSummary:
+    """A run's summary of ``epochs`` (and ``final_test``), with no run directory behind it."""
+    return RunSummary(
+        benchmark="lunar-lander",
+        method=method or label,
+        label=label,
+        seed=seed,
+        run_dir=f"{label}-seed{seed}",
+        mlflow_run_id="r",
+        experiment_name="e",
+        model_uri=None,
+        epochs=epochs,
+        final_test=final_test,
+    )

@@ -19,6 +19,7 @@ from gc_lib.results.comparison import (
 from gc_lib.results.curriculum_map import curricula_tsne
 from gc_lib.results.paired import paired_markdown, paired_rows
 from gc_lib.results.reporting import epochs_markdown
+from gc_lib.results.run_outcomes import run_outcomes_markdown
 from gc_lib.results.run_store import RunStore
 from schemas import Genome
 from schemas.results import MethodResult, PairedRow, RunSummary
@@ -78,6 +79,7 @@ def write_comparison(
     if paired:
         parts += ["## Paired differences\n", paired_markdown(paired)]
     parts += ["## Ablation\n", ablation_md]
+    parts += ["## Runs\n", run_outcomes_markdown(runs)]
     parts.append("![failure rate per training step and per environment step](curves.png)\n")
     if tsne is not None:
         parts.append("![curricula by genetic distance (tSNE), test scenarios in grey](tsne.png)\n")

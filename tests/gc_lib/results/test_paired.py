@@ -10,7 +10,7 @@ from scipy.stats import binomtest, ttest_1samp, wilcoxon
 from gc_lib.results.paired import paired_difference, paired_rows
 from schemas.config import CompareConfig
 from schemas.results import FinalTest, RunSummary
-from tests.records import evaluation, record
+from tests.records import evaluation, record, summary
 
 
 def test_the_interval_and_tests_match_scipy() -> None:
@@ -28,23 +28,10 @@ def test_the_interval_and_tests_match_scipy() -> None:
 
 
 def _run(label: str, seed: int, final: float, selected: float) -> RunSummary:
-    return RunSummary(
-        benchmark="lunar-lander",
-        method="gc" if label != "base" else "base",
-        label=label,
-        seed=seed,
-        run_dir=f"{label}-seed{seed}",
-        mlflow_run_id="r",
-        experiment_name="e",
-        model_uri=None,
-        epochs=[record(1)],
-        final_test=FinalTest(
-            scenarios=100,
-            selected_epoch=1,
-            final=evaluation(final),
-            selected=evaluation(selected),
-        ),
+    result = FinalTest(
+        scenarios=100, selected_epoch=1, final=evaluation(final), selected=evaluation(selected)
     )
+    return summary(label, seed, [record(1)], result, method="gc" if label != "base" else "base")
 
 
 def test_rows_are_paired_on_the_starts_both_finished() -> None:
