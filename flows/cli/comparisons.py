@@ -205,10 +205,10 @@ def failures(
     the next epoch or are shared across runs, and how the GA's bred scenarios fail."""
     from gc_lib.results.failure_overlap import overlap_markdown
 
-    runs = _failure_lists(run_dirs, from_epoch)
+    run_dirs, runs = _failure_lists(run_dirs, from_epoch)
     if from_epoch > 1:
         out.print(f"Epochs {from_epoch} on.\n", highlight=False)
-    text = overlap_markdown(runs, _describer(run_dirs[0]))
+    text = overlap_markdown([r.since(from_epoch) for r in runs], _describer(run_dirs[0]))
     out.print(text, end="", highlight=False, markup=False, soft_wrap=True)
 
 
@@ -253,7 +253,8 @@ def retest(
     from gc_lib.results.failure_overlap import floor, persistence
     from gc_lib.results.run_store import RunDirError, RunStore
 
-    runs = _failure_lists(run_dirs, max(from_epoch - 1, 1))
+    run_dirs, runs = _failure_lists(run_dirs, from_epoch)
+    runs = [r.since(from_epoch - 1) for r in runs]  # each retested epoch and the one before
     methods = [RunStore(d).read_manifest().config.method for d in run_dirs]
     for directory, method in zip(run_dirs, methods, strict=True):
         if not replays_curricula(method):
@@ -283,24 +284,28 @@ def retest(
     out.print(retest_markdown(rows), end="", highlight=False, markup=False, soft_wrap=True)
 
 
-def _failure_lists(run_dirs: list[Path], from_epoch: int) -> list:
-    """The runs' test-failure lists (`failure_overlap.run_failures`) from ``from_epoch`` on,
-    on one test set; a usage error naming the run otherwise."""
+def _failure_lists(run_dirs: list[Path], from_epoch: int) -> tuple[list[Path], list]:
+    """The runs' test-failure lists (`failure_overlap.run_failures`), all on one test set; a
+    run without an epoch from ``from_epoch`` on is left out (said on stderr), a usage error if
+    that leaves none or a run cannot be read."""
     from gc_lib.results.failure_overlap import run_failures
     from gc_lib.results.run_store import RunDirError
 
     try:
-        runs = [run_failures(directory).since(from_epoch) for directory in run_dirs]
+        runs = [run_failures(directory) for directory in run_dirs]
     except RunDirError as error:
         message = str(error).removeprefix("run_dir: ")
         raise fail(f"run_dirs: {message}") from None
-    for directory, run in zip(run_dirs, runs, strict=True):
-        if not run.by_epoch:
-            raise fail(f"from_epoch: {directory} has no epoch from {from_epoch} on")
+    kept = [i for i, run in enumerate(runs) if max(run.by_epoch, default=0) >= from_epoch]
+    for i in sorted(set(range(len(runs))) - set(kept)):
+        err.print(f"left out: {run_dirs[i]} (no epoch from {from_epoch} on)", highlight=False)
+    if not kept:
+        raise fail(f"from_epoch: none of the runs has an epoch from {from_epoch} on")
+    run_dirs, runs = [run_dirs[i] for i in kept], [runs[i] for i in kept]
     if len({r.scenarios for r in runs}) > 1:
         sizes = ", ".join(f"{d}: {r.scenarios}" for d, r in zip(run_dirs, runs, strict=True))
         raise fail(f"run_dirs: scored on test sets of different sizes ({sizes})")
-    return runs
+    return run_dirs, runs
 
 
 def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:

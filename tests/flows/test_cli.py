@@ -166,7 +166,13 @@ def test_retest_tabulates_the_ga_runs_and_leaves_the_others_out(tmp_path) -> Non
     assert "run_dirs: none is a run of gc or its variants" in only_base.stderr
     late = runner.invoke(app, ["failures", str(gc), "--from-epoch", "4"])
     assert late.exit_code == 2
-    assert f"from_epoch: {gc} has no epoch from 4 on" in late.stderr
+    assert "from_epoch: none of the runs has an epoch from 4 on" in late.stderr
+    short = write_record(tmp_path, build_config("lunar-lander", "smoke", seed=1), 1)
+    RunStore(short).write_test_failures(1, list(range(10)))
+    both = runner.invoke(app, ["failures", str(gc), str(short), "--from-epoch", "2"])
+    assert both.exit_code == 0, both.output
+    assert f"left out: {short} (no epoch from 2 on)" in both.stderr
+    assert "1 runs, 2 policies (run × epoch)" in both.stdout  # gc's epochs 2 and 3
 
 
 def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> None:
