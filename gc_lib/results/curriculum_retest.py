@@ -2,9 +2,12 @@
 policy it was searched against and by the policy trained on it.
 
 A GC-family epoch searches failures of the frozen policy of the epoch before and trains on
-them. Replaying the curriculum with that frozen policy should fail it again (rollouts are
-deterministic: a share below 100 % is a curriculum padded with scenarios that did not fail);
-replaying it with the epoch's own policy says how many of its failures the training fixed.
+them. Replaying the curriculum with that frozen policy fails it again, all but a few
+scenarios: the replay runs the scenarios in other batches than the GA's population did, a
+policy's actions differ in their last bits with the batch's shape
+(``benchmarks/batch_invariance.py``), and an episode near the edge between landing and
+crashing can go the other way. Replaying it with the epoch's own policy says how many of its
+failures the training fixed.
 Training seldom meets the whole curriculum (an epoch's steps run out), so the scenarios it
 played and those it never met are a control group inside one curriculum: if the played ones
 are fixed no more often than the unplayed ones, the gradient steps on a failure do not fix
