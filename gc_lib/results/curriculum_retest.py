@@ -87,8 +87,8 @@ def retest_run(
         )
     retests = []
     for record in manifest.epochs:
-        if record.epoch < from_epoch:
-            continue
+        if record.epoch < from_epoch or record.ga.curriculum_size == 0:
+            continue  # the GA found no failure: the epoch trained on random scenarios
         retest = store.read_curriculum_retest(record.epoch) or _replay(store, config, record)
         if retest is None:
             continue

@@ -141,6 +141,10 @@ def test_retest_tabulates_the_ga_runs_and_leaves_the_others_out(tmp_path) -> Non
     for root in (gc, base):
         for epoch, indices in failed.items():
             RunStore(root).write_test_failures(epoch, list(indices))
+    manifest = RunStore(gc).read_manifest()
+    for record in manifest.epochs:
+        record.ga.curriculum_size = 4
+    RunStore(gc).write_manifest(manifest)
     for epoch in (1, 2, 3):  # retested before: the record holds what the replays found
         RunStore(gc).write_curriculum_retest(
             CurriculumRetest(

@@ -116,6 +116,7 @@ def _run_dir(tmp_path: Path, consumption: str = "generation", method: str = "gc"
     manifest = store.read_manifest()
     for record in manifest.epochs:
         record.train.curriculum_coverage = 0.5
+        record.ga.curriculum_size = 6
     store.write_manifest(manifest)
     env = DummyVecEnv([lambda: make_env("lunar-lander")])
     for epoch, seed in ((0, 0), (1, 0), (2, 1)):
@@ -162,6 +163,16 @@ def test_retest_needs_a_ga_method_and_the_policies(tmp_path: Path) -> None:
     with pytest.raises(RunDirError, match=r"0000/policy.zip does not exist \(retest needs"):
         retest_run(root)
     assert [r.epoch for r in retest_run(root, from_epoch=2)] == [2]
+
+
+def test_an_epoch_whose_search_found_nothing_has_nothing_to_retest(tmp_path: Path) -> None:
+    root = _run_dir(tmp_path)
+    store = RunStore(root)
+    manifest = store.read_manifest()
+    manifest.epochs[0].ga.curriculum_size = 0  # it trained on random scenarios
+    store.write_manifest(manifest)
+    store.curriculum_path(1).unlink()
+    assert [r.epoch for r in retest_run(root)] == [2]
 
 
 def test_kept_records_carry_the_retests(tmp_path: Path) -> None:
