@@ -89,10 +89,12 @@ def retest_run(
     for record in manifest.epochs:
         if record.epoch < from_epoch or record.ga.curriculum_size == 0:
             continue  # the GA found no failure: the epoch trained on random scenarios
-        retest = store.read_curriculum_retest(record.epoch) or _replay(store, config, record)
+        retest = store.read_curriculum_retest(record.epoch)
         if retest is None:
-            continue
-        store.write_curriculum_retest(retest)
+            retest = _replay(store, config, record)
+            if retest is None:
+                continue
+            store.write_curriculum_retest(retest)
         retests.append(retest)
         if done is not None:
             done(retest)
