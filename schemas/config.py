@@ -164,6 +164,15 @@ class AgentConfig(_Strict):
         "or 'heuristic' (the benchmark's hand-written controller, so the replay buffer starts "
         "with demonstrations; LunarLander only: gymnasium's heuristic lander).",
     )
+    recent_replay_share: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="Share of each gradient batch drawn from the transitions of the epoch being "
+        "trained (its curriculum's play), the rest uniformly from the whole replay buffer; 0 "
+        "(the paper's and SB3's uniform replay) unless set. Not in the paper: a variant that "
+        "trains harder on what the epoch played (gc_lib.rl.recent_replay).",
+    )
 
 
 class GAConfig(_Strict):

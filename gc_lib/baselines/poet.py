@@ -275,7 +275,8 @@ def train_pairs(
         vec = DummyVecEnv([lambda env=env: env])
         source = checkpoint(pair.source_epoch)
         model = load_agent(config.agent, source, vec, with_buffer=True, name=pair.source_agent)
-        learn_steps(model, steps, agent_seed(config.seed, epoch) + pair.id, progress)
+        seed = agent_seed(config.seed, epoch) + pair.id
+        learn_steps(model, steps, seed, progress, recent_share=config.agent.recent_replay_share)
         save_checkpoint(model, output, with_buffer=True, name=pair.agent)
         timesteps[pair.agent] = int(model.num_timesteps)
         vec.close()

@@ -37,6 +37,7 @@ from gc_lib.rl.agents import (
 from gc_lib.rl.backends import zip_identity
 from gc_lib.rl.interface import ProgressFn
 from gc_lib.rl.policies import Policy
+from gc_lib.rl.recent_replay import recent_replay
 from gc_lib.rl.scenarios import ScenarioSampler
 from gc_lib.rl.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
 from schemas.config import RunConfig
@@ -182,18 +183,28 @@ def learn_steps(
     seed: int,
     progress: ProgressFn | None,
     warmup: Policy | None = None,
+    recent_share: float = 0.0,
 ) -> None:
     """Continue training ``model`` for ``steps`` env steps, reseeded first (resume-safe).
 
     ``warmup``: the batch policy whose actions replace SB3's uniform random ones for the steps
     before ``learning_starts`` (``agent.warmup_actions="heuristic"``). It is set on the model
-    for this call only, so no checkpoint holds it.
+    for this call only, so no checkpoint holds it. ``recent_share``: the share of each
+    gradient batch drawn from this call's own transitions (`gc_lib.rl.recent_replay`).
     """
     model.set_random_seed(seed)
     callback = _Progress(steps, progress) if progress is not None else None
-    if warmup is None or model.num_timesteps >= model.learning_starts:
-        model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
-        return
+    with recent_replay(model, recent_share):
+        if warmup is None or model.num_timesteps >= model.learning_starts:
+            model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=callback)
+        else:
+            _learn_after_warmup(model, steps, warmup, callback)
+
+
+def _learn_after_warmup(
+    model: OffPolicyAlgorithm, steps: int, warmup: Policy, callback: BaseCallback | None
+) -> None:
+    """``model.learn`` with ``warmup``'s actions before ``learning_starts``."""
     stock = model._sample_action
 
     def sample(learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> Any:
@@ -251,7 +262,7 @@ def continue_agent(
     steps on ``env`` (`learn_steps`) and saved into ``output``; the trained agent."""
     vec = DummyVecEnv([lambda: env])
     model = load_agent(config.agent, previous, vec, with_buffer=True, name=name, cls=cls)
-    learn_steps(model, steps, seed, progress, warmup)
+    learn_steps(model, steps, seed, progress, warmup, config.agent.recent_replay_share)
     save_checkpoint(model, output, with_buffer=True, name=name)
     vec.close()
     return model
