@@ -231,16 +231,17 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     results, validation_results, *replays = play(
         config.benchmark, jobs, env_kwargs(config), config.rollout_envs
     )
+    retest = None
     if curriculum is not None and replays:
-        train = store.read_train_stats(epoch)
-        store.write_curriculum_retest(retest_of(config, curriculum, train, *replays))
+        retest = retest_of(config, curriculum, store.read_train_stats(epoch), *replays)
+        store.write_curriculum_retest(retest)
     else:  # none, nor one left by an attempt at this epoch before a rollback
         store.curriculum_retest_path(epoch).unlink(missing_ok=True)
     validation = summarize(validation_results) if validation_results else None
     evaluation = summarize(results)
     store.write_test_failures(epoch, [i for i, r in enumerate(results) if r.failed])
     record = store.commit_evaluation(
-        epoch, evaluation, validation, eval_seconds=time.perf_counter() - start
+        epoch, evaluation, validation, time.perf_counter() - start, retest
     )
     tracking.log_epochs_once(handle.mlflow_run_id, [record], store)
     if config.render_failures and epoch % config.render_every == 0:

@@ -246,9 +246,10 @@ class RunStore:
         evaluation: EvaluationResult,
         validation: EvaluationResult | None,
         eval_seconds: float,
+        retest: CurriculumRetest | None = None,
     ) -> EpochRecord:
-        """Commit ``epoch`` from its evaluation and the search and training stats (and the
-        curriculum's retest, if any) on disk."""
+        """Commit ``epoch`` from its evaluation, the search and training stats on disk and the
+        retest of its curriculum (GC-family epochs with one)."""
         ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
         train = self.read_train_stats(epoch)
         manifest = self.read_manifest()
@@ -261,9 +262,7 @@ class RunStore:
             validation=validation,
             eval_seconds=eval_seconds,
             env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
-            curriculum_failed_again=retest.failed_again
-            if (retest := self.read_curriculum_retest(epoch))
-            else None,
+            curriculum_failed_again=retest.failed_again if retest else None,
         )
         self.commit_epoch(record)
         return record
