@@ -108,9 +108,7 @@ def tabulate(
     compare: CompareConfig, runs: list[RunSummary], directory: str, failed: list[FailedRun]
 ) -> ComparisonSummary:
     title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
-    files = write_comparison(
-        runs, compare.labels(), Path(directory), title, reference=compare.reference
-    )
+    files = write_comparison(runs, compare.labels(), Path(directory), title, pairs=compare.pairs())
     run_id = tracking.log_comparison(compare, files)
     create_table_artifact(
         key=artifact_key(f"{compare.benchmark}-comparison"),

@@ -359,6 +359,12 @@ class CompareConfig(_Strict):
         description="With starts: the row every other row is compared with, start by start "
         "(its label; None: the first row).",
     )
+    also_paired: list[tuple[str, str]] = Field(
+        default_factory=list,
+        description="With starts: further (row, reference) pairs tabulated start by start, "
+        'beside every row against paired_with, e.g. [["gc-recent", "gc"]] for a variant '
+        "against its own method.",
+    )
 
     @model_validator(mode="after")
     def _rows(self) -> CompareConfig:
@@ -383,12 +389,29 @@ class CompareConfig(_Strict):
                 raise ValueError("paired_with: only with starts (paired re-training)")
             if self.paired_with not in labels:
                 raise ValueError(f"paired_with: no row {self.paired_with!r} (rows: {labels})")
+        if self.also_paired and not self.starts:
+            raise ValueError("also_paired: only with starts (paired re-training)")
+        for row, reference in self.also_paired:
+            for label in (row, reference):
+                if label not in labels:
+                    raise ValueError(f"also_paired: no row {label!r} (rows: {labels})")
+            if row == reference:
+                raise ValueError(f"also_paired: {row!r} paired with itself")
         return self
 
     @property
     def reference(self) -> str | None:
         """The row paired differences are taken against (None: not a paired design)."""
         return (self.paired_with or self.labels()[0]) if self.starts else None
+
+    def pairs(self) -> list[tuple[str, str]]:
+        """The (row, reference) pairs the paired table holds: every row against `reference`,
+        then ``also_paired`` (none without starts)."""
+        reference = self.reference
+        if reference is None:
+            return []
+        pairs = [(label, reference) for label in self.labels() if label != reference]
+        return pairs + [p for p in self.also_paired if p not in pairs]
 
     def rows(self) -> list[Variant]:
         """Every row, methods first."""

@@ -164,9 +164,10 @@ def report(
     from gc_lib.results.run_store import RunDirError
 
     try:
-        reference, note = None, ""
+        pairs: list[tuple[str, str]] = []
+        note = ""
         if spec_file is not None:
-            runs, title, reference, note = _spec_records(spec_file, records, partial, unfinished)
+            runs, title, pairs, note = _spec_records(spec_file, records, partial, unfinished)
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
         row_labels = check_pooled(runs)
@@ -175,7 +176,7 @@ def report(
     except ValidationError as error:
         raise fail(f"spec: {format_validation_error(error)}") from None
     files = write_comparison(
-        runs, row_labels, out_dir, title, per_run_tables=True, reference=reference, note=note
+        runs, row_labels, out_dir, title, per_run_tables=True, pairs=pairs, note=note
     )
     if keep is not None:
         keep_records(runs, keep, curricula=curricula)
@@ -330,7 +331,7 @@ def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
 
 def _spec_records(
     spec_file: Path, records: Path | None, partial: bool, unfinished: bool
-) -> tuple[list, str, str | None, str]:
+) -> tuple[list, str, list[tuple[str, str]], str]:
     """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), and
     the tables' note on what they leave out."""
     from flows.compare import comparison_spec, run_configs
@@ -349,4 +350,4 @@ def _spec_records(
         err.print(f"left out: {gap}", highlight=False)
     title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
     runs = pooled.tabulated(unfinished=unfinished)
-    return runs, title, spec.reference, pooled.gaps_note(unfinished=unfinished)
+    return runs, title, spec.pairs(), pooled.gaps_note(unfinished=unfinished)

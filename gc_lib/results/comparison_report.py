@@ -38,7 +38,7 @@ class ComparisonFiles:
     curves: Path
     tsne: Path | None
     paired: list[PairedRow] = field(default_factory=list)
-    """Paired re-training: each row against the reference, start by start."""
+    """Paired re-training: each (row, reference) pair, start by start."""
 
 
 def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
@@ -58,14 +58,14 @@ def write_comparison(
     title: str,
     *,
     per_run_tables: bool = False,
-    reference: str | None = None,
+    pairs: Sequence[tuple[str, str]] = (),
     note: str = "",
 ) -> ComparisonFiles:
-    """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with a
-    ``reference`` row (paired re-training) the paired table too; ``note`` (what the tables are
-    short of) under the title."""
+    """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with
+    (row, reference) ``pairs`` (paired re-training) the paired table too; ``note`` (what the
+    tables are short of) under the title."""
     rows = method_results(runs, labels)
-    paired = paired_rows(runs, labels, reference) if reference is not None else []
+    paired = paired_rows(runs, pairs)
     benchmark = runs[0].benchmark
     directory.mkdir(parents=True, exist_ok=True)
     curves = comparison_curves(runs, labels, directory / "curves.png", title)

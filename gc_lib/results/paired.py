@@ -1,5 +1,5 @@
-"""Paired re-training, tabulated: each row against the reference row, start policy by start
-policy (`schemas.config.CompareConfig.starts`).
+"""Paired re-training, tabulated: each row against the reference row (and the spec's further
+pairs), start policy by start policy (`schemas.config.CompareConfig.starts`).
 
 Runs of different rows with the same seed continued the same start policy with the same seed,
 and were tested on the same held-out scenarios, so their difference in failure rate is a
@@ -43,15 +43,11 @@ def paired_difference(differences: Sequence[float]) -> PairedDifference:
     )
 
 
-def paired_rows(
-    runs: Sequence[RunSummary], labels: Sequence[str], reference: str
-) -> list[PairedRow]:
-    """Every row but ``reference`` against it, on the seeds (starts) both finished."""
+def paired_rows(runs: Sequence[RunSummary], pairs: Sequence[tuple[str, str]]) -> list[PairedRow]:
+    """Each (row, reference) pair of ``pairs``, on the seeds (starts) both finished."""
     by = {(r.label, r.seed): final_and_selected(r) for r in runs}
     rows = []
-    for label in labels:
-        if label == reference:
-            continue
+    for label, reference in pairs:
         seeds = sorted(s for (lab, s) in by if lab == label and (reference, s) in by)
         if not seeds:
             continue

@@ -37,10 +37,14 @@ def _run(label: str, seed: int, final: float, selected: float) -> RunSummary:
 def test_rows_are_paired_on_the_starts_both_finished() -> None:
     runs = [_run("base", s, 0.2, 0.1) for s in range(3)]
     runs += [_run("gc", s, 0.1 + 0.01 * s, 0.1) for s in (0, 2)]  # gc's start 1 missing
-    [row] = paired_rows(runs, ["base", "gc"], reference="base")
-    assert row.label == "gc" and row.reference == "base" and row.pairs == 2
-    assert row.final.per_pair == pytest.approx([-0.1, -0.08])
-    assert row.selected.per_pair == [0.0, 0.0]
+    runs += [_run("gc-x", s, 0.3, 0.1 + 0.1 * s) for s in (0, 1)]
+    gc, x_base, x_gc = paired_rows(runs, [("gc", "base"), ("gc-x", "base"), ("gc-x", "gc")])
+    assert gc.label == "gc" and gc.reference == "base" and gc.pairs == 2
+    assert gc.final.per_pair == pytest.approx([-0.1, -0.08])
+    assert gc.selected.per_pair == [0.0, 0.0]
+    assert (x_base.pairs, x_gc.pairs) == (2, 1)  # gc-x against gc: start 0 only
+    assert x_base.selected.per_pair == pytest.approx([0.0, 0.1])
+    assert (x_gc.label, x_gc.reference, x_gc.final.per_pair) == ("gc-x", "gc", [pytest.approx(0.2)])
 
 
 def test_a_paired_spec_starts_every_row_from_the_same_policies() -> None:
@@ -51,7 +55,23 @@ def test_a_paired_spec_starts_every_row_from_the_same_policies() -> None:
         starts=["runs/a", "runs/b"],
         paired_with="base",
     )
-    assert spec.reference == "base"
+    assert spec.reference == "base" and spec.pairs() == [("gc", "base")]
+    variant = {"label": "gc-x", "method": "gc", "seeds": 2}
+    also = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base", "gc"],
+        variants=[variant],
+        seeds=2,
+        starts=["runs/a", "runs/b"],
+        also_paired=[("gc-x", "gc"), ("gc", "base")],
+    )
+    assert also.pairs() == [("gc", "base"), ("gc-x", "base"), ("gc-x", "gc")]
+    with pytest.raises(ValidationError, match="also_paired: no row 'gc-y'"):
+        CompareConfig(
+            benchmark="lunar-lander", methods=["gc"], starts=["a"], also_paired=[("gc-y", "gc")]
+        )
+    with pytest.raises(ValidationError, match="also_paired: only with starts"):
+        CompareConfig(benchmark="lunar-lander", methods=["gc"], also_paired=[("gc", "gc")])
     assert CompareConfig(benchmark="lunar-lander", methods=["gc"]).reference is None
     with pytest.raises(ValidationError, match="starts: 1 start policies, but gc asks for 2 seeds"):
         CompareConfig(benchmark="lunar-lander", methods=["gc"], seeds=2, starts=["runs/a"])
