@@ -252,15 +252,15 @@ def retest(
         retest_run,
     )
     from gc_lib.results.failure_overlap import floor, persistence
-    from gc_lib.results.run_store import RunDirError, RunStore
+    from gc_lib.results.run_store import RunDirError
 
     run_dirs, runs = _failure_lists(run_dirs, from_epoch)
     runs = [r.since(from_epoch - 1) for r in runs]  # each retested epoch and the one before
-    methods = [RunStore(d).read_manifest().config.method for d in run_dirs]
-    for directory, method in zip(run_dirs, methods, strict=True):
-        if not replays_curricula(method):
-            err.print(f"left out: {directory} (a {method} run: no GA curricula)", highlight=False)
-    picked = [i for i, method in enumerate(methods) if replays_curricula(method)]
+    for directory, run in zip(run_dirs, runs, strict=True):
+        if not replays_curricula(run.method):
+            reason = f"a {run.method} run: no GA curricula"
+            err.print(f"left out: {directory} ({reason})", highlight=False)
+    picked = [i for i, run in enumerate(runs) if replays_curricula(run.method)]
     if not picked:
         raise fail("run_dirs: none is a run of gc or its variants")
     run_dirs, runs = [run_dirs[i] for i in picked], [runs[i] for i in picked]

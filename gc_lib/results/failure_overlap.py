@@ -41,6 +41,8 @@ class RunFailures:
     by_epoch: dict[int, frozenset[int]]
     searches: dict[int, SearchStats] = field(default_factory=dict)
     """The GA's statistics of each epoch it searched more than one generation."""
+    method: str = ""
+    """The run's training method (its config's)."""
 
     def since(self, epoch: int) -> RunFailures:
         """The same run from ``epoch`` on (its earlier, unconverged epochs left out)."""
@@ -50,6 +52,7 @@ class RunFailures:
             self.scenarios,
             {e: f for e, f in self.by_epoch.items() if e >= epoch},
             {e: s for e, s in self.searches.items() if e >= epoch},
+            self.method,
         )
 
 
@@ -75,7 +78,7 @@ def run_failures(run_dir: Path) -> RunFailures:
         raise RunDirError(f"run_dir: {run_dir}: epochs scored on test sets of sizes {scenarios}")
     searched = {r.epoch: r.ga for r in manifest.epochs if len(r.ga.population_failure_rates) > 1}
     config = manifest.config
-    return RunFailures(config.name, config.seed, scenarios.pop(), by_epoch, searched)
+    return RunFailures(config.name, config.seed, scenarios.pop(), by_epoch, searched, config.method)
 
 
 def scenario_counts(runs: Iterable[RunFailures]) -> tuple[Counter[int], int]:
