@@ -13,6 +13,7 @@ MLflow tracking server): a run another process is training is waited for, then r
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
@@ -66,11 +67,25 @@ def comparison_spec(
     return CompareConfig.model_validate(fields)
 
 
-def run_configs(compare: CompareConfig) -> list[RunConfig]:
-    """Every run of the comparison, seed by seed, validated (`ConfigError` names the field)."""
+def run_configs(
+    compare: CompareConfig, only_seeds: Collection[int] | None = None
+) -> list[RunConfig]:
+    """Every run of the comparison, seed by seed, validated (`ConfigError` names the field);
+    with ``only_seeds``, only the runs of those seeds (each must be one of the grid's)."""
     rows = compare.rows()
+    all_seeds = range(max(compare.seeds_of(row) for row in rows))
+    outside = sorted(set(only_seeds or ()) - set(all_seeds))
+    if only_seeds is not None and not only_seeds:
+        raise ConfigError("only_seeds: no seed given")
+    if outside:
+        raise ConfigError(
+            f"only_seeds: seed {outside[0]} is not in the comparison "
+            f"(its seeds are 0..{all_seeds[-1]})"
+        )
     configs = []
-    for seed in range(max(compare.seeds_of(row) for row in rows)):
+    for seed in all_seeds:
+        if only_seeds is not None and seed not in only_seeds:
+            continue
         for row in rows:
             if seed >= compare.seeds_of(row):
                 continue
@@ -105,9 +120,16 @@ def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> st
 
 @task(name="tabulate-comparison", cache_policy=NO_CACHE)
 def tabulate(
-    compare: CompareConfig, runs: list[RunSummary], directory: str, failed: list[FailedRun]
+    compare: CompareConfig,
+    runs: list[RunSummary],
+    directory: str,
+    failed: list[FailedRun],
+    only_seeds: list[int] | None = None,
 ) -> ComparisonSummary:
-    title = f"{compare.benchmark} · {compare.preset} preset · {compare.seeds} seed(s)"
+    seeds = f"{compare.seeds} seed(s)"
+    if only_seeds is not None:
+        seeds = f"seed(s) {', '.join(map(str, sorted(only_seeds)))} of {compare.seeds}"
+    title = f"{compare.benchmark} · {compare.preset} preset · {seeds}"
     files = write_comparison(runs, compare.labels(), Path(directory), title, pairs=compare.pairs())
     run_id = tracking.log_comparison(compare, files)
     create_table_artifact(
@@ -211,6 +233,7 @@ def compare_methods(
     directory: str | None = None,
     workers: int = 1,
     address: str | None = None,
+    only_seeds: list[int] | None = None,
 ) -> ComparisonSummary:
     """Train every row × seed of ``compare`` and tabulate them.
 
@@ -220,6 +243,8 @@ def compare_methods(
         workers: Runs at a time. 1: one after the other in this process; more: on Prefect's
             Dask task runner, a local cluster of that many single-threaded worker processes.
         address: A Dask scheduler (``tcp://host:8786``) to run on instead of a local cluster.
+        only_seeds: Train and tabulate only these seeds' runs (the rest of the grid done
+            elsewhere, or later: their records pool with these in `gcurriculum report`).
 
     With several workers and a SQLite tracking URI (the default ``mlflow.db``), a local MLflow
     tracking server over that database takes every write (`tasks.tracking_server`). A run that
@@ -230,7 +255,7 @@ def compare_methods(
     directory = str(Path(directory or default_compare_dir(compare)).absolute())
     Path(directory).mkdir(parents=True, exist_ok=True)
     logger = get_run_logger()
-    configs = run_configs(compare)
+    configs = run_configs(compare, only_seeds)
     run_dirs = [str(run_dir_of(directory, c)) for c in configs]
     parallel = workers > 1 or address is not None
     check_cluster(address)
@@ -256,4 +281,4 @@ def compare_methods(
         runs = [done[i] for i in range(len(configs)) if i in done]
         if not runs:
             raise RuntimeError(f"every run of the comparison failed (first: {failed[0].error})")
-        return tabulate(compare, runs, directory, failed)
+        return tabulate(compare, runs, directory, failed, only_seeds)

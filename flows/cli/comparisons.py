@@ -32,6 +32,13 @@ def _read_spec(path: Path) -> dict[str, Any]:
         raise UsageError(f"spec: {path} is not valid TOML ({error})") from None
 
 
+def _seed_list(text: str) -> list[int]:
+    try:
+        return sorted({int(part) for part in text.split(",") if part.strip()})
+    except ValueError:
+        raise UsageError(f"only_seeds: {text!r} is not a comma-separated list of seeds") from None
+
+
 @app.command()
 def compare(
     benchmark: Annotated[str | None, typer.Option(help="Default: lunar-lander.")] = None,
@@ -65,6 +72,13 @@ def compare(
     address: Annotated[
         str | None, typer.Option(help="Run on an existing Dask scheduler, e.g. tcp://host:8786.")
     ] = None,
+    only_seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="Comma-separated seeds, e.g. 1,2: train and tabulate only their runs (the "
+            "rest of the grid trained elsewhere or later; `report --spec` pools the records)."
+        ),
+    ] = None,
 ) -> None:
     """Train methods (or variants) × seeds with one preset; print and log the paper's tables.
 
@@ -83,7 +97,8 @@ def compare(
             preset=preset,
             overrides=parse_overrides(set_ or []),
         )
-        configs = run_configs(spec)
+        chosen = _seed_list(only_seeds) if only_seeds is not None else None
+        configs = run_configs(spec, chosen)
         check_cluster(address)
     except ValidationError as error:
         raise fail(format_validation_error(error)) from None
@@ -97,8 +112,10 @@ def compare(
     )
     where = str(directory) if directory else default_compare_dir(spec)
     again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
+    if chosen is not None:
+        again += f" --only-seeds {','.join(map(str, chosen))}"
     with interruptible(f"finished runs and committed epochs are kept in {where}", again):
-        summary = compare_methods(spec, where, workers, address)
+        summary = compare_methods(spec, where, workers, address, chosen)
     from gc_lib.results.comparison import ablation_markdown, results_markdown
 
     out.print(results_markdown(summary.rows, summary.benchmark), highlight=False)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 from mlflow import MlflowClient
@@ -141,3 +142,41 @@ def test_workers_get_the_runs_that_do_more_than_train_first_within_each_seed() -
     assert [f"{configs[i].name}-{configs[i].seed}" for i in submission_order(configs)] == [
         "gc-0", "rarl-0", "base-0", "base-big-0", "gc-1", "rarl-1", "base-1", "base-big-1",
     ]  # fmt: skip
+
+
+def test_only_seeds_trains_part_of_the_grid_and_the_spec_report_pools_the_parts(
+    mlflow_store: Path,
+) -> None:
+    """``only_seeds`` trains and tabulates just those seeds' runs; the grid's other seeds,
+    trained by a later call into the same directory, pool with them in ``report --spec``."""
+    from typer.testing import CliRunner
+
+    from flows.cli import app
+
+    spec_text = 'benchmark = "lunar-lander"\npreset = "smoke"\nseeds = 2\nmethods = ["base"]\n'
+    spec_text += "[overrides]\nepochs = 1\n"
+    spec_file = mlflow_store / "spec.toml"
+    spec_file.write_text(spec_text)
+    spec = CompareConfig.model_validate(tomllib.loads(spec_text))
+    directory = mlflow_store / "grid"
+    second = compare_methods(spec, str(directory), only_seeds=[1])
+    assert [(r.label, r.seed) for r in second.runs] == [("base", 1)]
+    assert second.rows[0].seeds == 1
+    assert sorted(p.name for p in directory.glob("*-seed*")) == ["base-seed1"]
+    first = compare_methods(spec, str(directory), only_seeds=[0])
+    assert [(r.label, r.seed) for r in first.runs] == [("base", 0)]
+    result = CliRunner().invoke(
+        app,
+        [
+            "report",
+            "--spec",
+            str(spec_file),
+            "--records",
+            str(directory),
+            "--out",
+            str(mlflow_store / "out"),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    table = (mlflow_store / "out" / "results.md").read_text()
+    assert "| base | 2 |" in table and "Partial tables" not in table
