@@ -22,19 +22,12 @@ from gc_lib.results.run_store import RunStore
 from schemas import Genome
 from schemas.presets import build_config
 from schemas.results import CurriculumRetest
+from tests.cli import run_cli
 from tests.records import write_record
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}", "COLUMNS": "120"}
-    return subprocess.run(
-        [sys.executable, "-m", "flows.cli", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    return run_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db", columns=120, timeout=300)
 
 
 @pytest.mark.parametrize(

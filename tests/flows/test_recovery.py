@@ -4,9 +4,7 @@ working directory into its own MLflow store."""
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,20 +14,7 @@ from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.results.run_store import KEPT_BUFFERS, RollbackError, RunStore
 from schemas import metrics as M
 from schemas.presets import build_config
-
-
-def _cli(*args: str, cwd: Path, tracking: Path | None = None) -> subprocess.CompletedProcess[str]:
-    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
-    if tracking is not None:
-        env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tracking}"
-    return subprocess.run(
-        [sys.executable, "-m", "flows.cli", *args],
-        cwd=cwd,
-        env={**env, "COLUMNS": "200"},
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+from tests.cli import run_cli
 
 
 def _errors(result: subprocess.CompletedProcess[str]) -> list[str]:
@@ -58,17 +43,17 @@ def test_a_damaged_epoch_is_named_and_rolled_back(three_epochs: RunStore, mlflow
     old_run = three_epochs.read_manifest().mlflow_run_id
     buffer = three_epochs.epoch_dir(3) / "policy.buffer.pkl"
     buffer.write_bytes(buffer.read_bytes()[:1000])  # a disk that lost the end of the file
-    damaged = _cli("resume", "run", "--epochs", "4", cwd=mlflow_store, tracking=db)
+    damaged = run_cli("resume", "run", "--epochs", "4", cwd=mlflow_store, tracking=db)
     assert damaged.returncode == 2
     assert _errors(damaged) == [
         f"error: {buffer.relative_to(mlflow_store)}: committed epoch 3 cannot be read "
         "(UnpicklingError: pickle data was truncated); roll back with `gcurriculum resume "
         "run --from-epoch 2`"
     ]
-    pruned = _cli("resume", "run", "--from-epoch", "1", cwd=mlflow_store, tracking=db)
+    pruned = run_cli("resume", "run", "--from-epoch", "1", cwd=mlflow_store, tracking=db)
     assert pruned.returncode == 2 and "can roll back to epoch 2, 3" in _errors(pruned)[0]
 
-    rolled = _cli(
+    rolled = run_cli(
         "resume", "run", "--from-epoch", "2", "--no-register", cwd=mlflow_store, tracking=db
     )
     assert rolled.returncode == 0, rolled.stderr
@@ -88,7 +73,7 @@ def test_resume_from_another_directory_logs_to_the_runs_own_store(mlflow_store: 
     genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
     elsewhere = mlflow_store / "elsewhere"
     elsewhere.mkdir()
-    result = _cli(
+    result = run_cli(
         "resume", str(mlflow_store / "run"), "--epochs", "2", "--no-register", cwd=elsewhere
     )
     assert result.returncode == 0, result.stderr

@@ -3,9 +3,7 @@ registered policies, and the hand-moved alias commands."""
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,6 +21,7 @@ from tasks.champion import champion_history, rollback_target
 from tasks.promotion import evaluate_gate, manual_target, move, promote
 from tasks.retrain import NoChampion
 from tests.agent_state import BACKENDS, optimiser_steps, same_weights
+from tests.cli import run_cli
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -162,15 +161,7 @@ def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}", "COLUMNS": "200"}
-    return subprocess.run(
-        [sys.executable, "-m", "flows.cli", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    return run_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db")
 
 
 @pytest.mark.parametrize(
