@@ -131,7 +131,7 @@ def tabulate(
         seeds = f"seed(s) {', '.join(map(str, sorted(only_seeds)))} of {compare.seeds}"
     title = f"{compare.benchmark} · {compare.preset} preset · {seeds}"
     files = write_comparison(runs, compare.labels(), Path(directory), title, pairs=compare.pairs())
-    run_id = tracking.log_comparison(compare, files)
+    run_id = tracking.log_comparison(compare, files, only_seeds)
     create_table_artifact(
         key=artifact_key(f"{compare.benchmark}-comparison"),
         table=[row.model_dump(exclude={"run_ids"}) for row in files.rows],

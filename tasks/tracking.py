@@ -234,11 +234,15 @@ def log_results(run_id: str, manifest: RunManifest) -> None:
         mlflow_client.log_artifact(run_id, str(plot), artifact_path="results")
 
 
-def log_comparison(compare: CompareConfig, files: ComparisonFiles) -> str:
-    """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures."""
+def log_comparison(
+    compare: CompareConfig, files: ComparisonFiles, only_seeds: list[int] | None = None
+) -> str:
+    """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures
+    (tag ``only_seeds`` when it tabulates part of the spec's grid)."""
     rows = files.rows
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
+    part = {} if only_seeds is None else {"only_seeds": ",".join(map(str, sorted(only_seeds)))}
     run = mlflow_client.create_run(
         experiment_id,
         run_name=f"compare-{compare.preset}-{len(rows)}rows-{compare.seeds}seeds",
@@ -248,6 +252,7 @@ def log_comparison(compare: CompareConfig, files: ComparisonFiles) -> str:
             "preset": compare.preset,
             "methods": ",".join(compare.labels()),
             "runs": ",".join(run_id for row in rows for run_id in row.run_ids),
+            **part,
         },
     )
     run_id = run.info.run_id

@@ -163,6 +163,9 @@ def test_only_seeds_trains_part_of_the_grid_and_the_spec_report_pools_the_parts(
     assert [(r.label, r.seed) for r in second.runs] == [("base", 1)]
     assert second.rows[0].seeds == 1
     assert sorted(p.name for p in directory.glob("*-seed*")) == ["base-seed1"]
+    logged = MlflowClient(tracking_uri()).get_run(second.mlflow_run_id).data.tags
+    assert logged["only_seeds"] == "1" and logged["runs"] == second.runs[0].mlflow_run_id
+    assert "· seed(s) 1 of 2" in (directory / "results.md").read_text()
     first = compare_methods(spec, str(directory), only_seeds=[0])
     assert [(r.label, r.seed) for r in first.runs] == [("base", 0)]
     result = CliRunner().invoke(
