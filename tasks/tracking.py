@@ -237,15 +237,20 @@ def log_results(run_id: str, manifest: RunManifest) -> None:
 def log_comparison(
     compare: CompareConfig, files: ComparisonFiles, only_seeds: list[int] | None = None
 ) -> str:
-    """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures
-    (tag ``only_seeds`` when it tabulates part of the spec's grid)."""
+    """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures.
+    Its ``spec.json`` and ``seeds`` param are the spec's; when it tabulates part of the spec's
+    grid, the tag ``only_seeds``, the param ``trained_seeds`` and the run name say which part."""
     rows = files.rows
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
-    part = {} if only_seeds is None else {"only_seeds": ",".join(map(str, sorted(only_seeds)))}
+    chosen = ",".join(map(str, sorted(only_seeds or range(compare.seeds))))
+    part = {} if only_seeds is None else {"only_seeds": chosen}
+    seeds_name = (
+        f"{compare.seeds}seeds" if only_seeds is None else f"seeds{chosen}of{compare.seeds}"
+    )
     run = mlflow_client.create_run(
         experiment_id,
-        run_name=f"compare-{compare.preset}-{len(rows)}rows-{compare.seeds}seeds",
+        run_name=f"compare-{compare.preset}-{len(rows)}rows-{seeds_name}",
         tags={
             "kind": "comparison",
             "benchmark": compare.benchmark,
@@ -261,6 +266,7 @@ def log_comparison(
         params=[
             Param("methods", ",".join(compare.labels())),
             Param("seeds", str(compare.seeds)),
+            Param("trained_seeds", chosen),
             Param("preset", compare.preset),
             Param("overrides", json.dumps(compare.overrides, sort_keys=True)),
         ],

@@ -60,7 +60,8 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     assert base.ga.episodes == 0 and base.train.mean_genetic_distance == 17.0
 
     comparison = client.get_run(summary.mlflow_run_id)
-    assert comparison.data.tags["kind"] == "comparison"
+    assert comparison.data.tags["kind"] == "comparison" and "only_seeds" not in comparison.data.tags
+    assert comparison.data.params["trained_seeds"] == "0"
     artifacts = {a.path for a in client.list_artifacts(summary.mlflow_run_id, "comparison")}
     assert artifacts == {
         "comparison/spec.json",
@@ -163,8 +164,11 @@ def test_only_seeds_trains_part_of_the_grid_and_the_spec_report_pools_the_parts(
     assert [(r.label, r.seed) for r in second.runs] == [("base", 1)]
     assert second.rows[0].seeds == 1
     assert sorted(p.name for p in directory.glob("*-seed*")) == ["base-seed1"]
-    logged = MlflowClient(tracking_uri()).get_run(second.mlflow_run_id).data.tags
-    assert logged["only_seeds"] == "1" and logged["runs"] == second.runs[0].mlflow_run_id
+    logged = MlflowClient(tracking_uri()).get_run(second.mlflow_run_id)
+    tags, params = logged.data.tags, logged.data.params
+    assert tags["only_seeds"] == "1" and tags["runs"] == second.runs[0].mlflow_run_id
+    assert (params["seeds"], params["trained_seeds"]) == ("2", "1")
+    assert logged.info.run_name == "compare-smoke-1rows-seeds1of2"
     assert "· seed(s) 1 of 2" in (directory / "results.md").read_text()
     first = compare_methods(spec, str(directory), only_seeds=[0])
     assert [(r.label, r.seed) for r in first.runs] == [("base", 0)]
