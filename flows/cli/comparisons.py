@@ -15,6 +15,8 @@ from flows.console import err, out
 from schemas.presets import ConfigError, format_validation_error
 
 if TYPE_CHECKING:
+    from gc_lib.results.records import PooledRecords
+    from schemas.config import CompareConfig
     from schemas.results import CurriculumRetest
 
 app = typer.Typer()
@@ -202,6 +204,34 @@ def report(
     out.print(f"wrote {', '.join(map(str, written))}", highlight=False)
 
 
+@app.command()
+def progress(
+    spec_file: Annotated[
+        Path, typer.Option("--spec", help="The comparison spec (TOML) the grid was started with.")
+    ],
+    records: Annotated[
+        Path, typer.Option(help="Its comparison directory (or a folder of run records).")
+    ],
+    workers: Annotated[
+        int, typer.Option(min=1, help="Runs at a time, for the wall time left.")
+    ] = os.cpu_count() or 1,
+) -> None:
+    """How far a comparison is: each run's epochs, pace and time left, and the grid's wall
+    time left on --workers (from the records' timings; nothing is trained)."""
+    from gc_lib.results.grid_progress import grid_progress, progress_markdown
+    from gc_lib.results.records import RecordError
+    from gc_lib.results.run_store import RunDirError
+
+    try:
+        _, pooled = _pooled_spec(spec_file, records)
+    except (RecordError, RunDirError, UsageError, ConfigError) as error:
+        raise fail(str(error)) from None
+    except ValidationError as error:
+        raise fail(f"spec: {format_validation_error(error)}") from None
+    text = progress_markdown(grid_progress(pooled), workers)
+    out.print(text, end="", highlight=False, markup=False, soft_wrap=True)
+
+
 FromEpoch = Annotated[
     int,
     typer.Option(
@@ -346,20 +376,27 @@ def _listed_runs(run_dirs: list[Path], labels: str | None) -> tuple[list, str]:
     return runs, title
 
 
-def _spec_records(
-    spec_file: Path, records: Path | None, partial: bool, unfinished: bool
-) -> tuple[list, str, list[tuple[str, str]], str]:
-    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), and
-    the tables' note on what they leave out."""
+def _pooled_spec(spec_file: Path, records: Path | None) -> tuple[CompareConfig, PooledRecords]:
+    """The spec and its runs' records in ``records`` (`gc_lib.results.records.pool_records`)."""
     from flows.compare import comparison_spec, run_configs
     from gc_lib.results.records import pool_records
 
     if records is None:
         raise UsageError("records: --spec needs --records (the folder of run records)")
+    if not records.is_dir():
+        raise UsageError(f"records: {records} is not a directory")
     spec = comparison_spec(_read_spec(spec_file))
     expected = {(c.name, c.seed): c for c in run_configs(spec)}
     found = [d for d in sorted(records.iterdir()) if (d / "manifest.json").exists()]
-    pooled = pool_records(expected, found)
+    return spec, pool_records(expected, found)
+
+
+def _spec_records(
+    spec_file: Path, records: Path | None, partial: bool, unfinished: bool
+) -> tuple[list, str, list[tuple[str, str]], str]:
+    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), and
+    the tables' note on what they leave out."""
+    spec, pooled = _pooled_spec(spec_file, records)
     gaps = pooled.gaps(unfinished=unfinished)
     if gaps and not partial:
         raise UsageError(f"records: {len(gaps)} run(s) of the spec missing: {', '.join(gaps)}")
