@@ -206,12 +206,17 @@ def report(
 
 @app.command()
 def progress(
-    spec_file: Annotated[
-        Path, typer.Option("--spec", help="The comparison spec (TOML) the grid was started with.")
-    ],
     records: Annotated[
-        Path, typer.Option(help="Its comparison directory (or a folder of run records).")
+        Path, typer.Option(help="A comparison directory (or a folder of run records).")
     ],
+    spec_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--spec",
+            help="The comparison spec (TOML) the grid was started with: its runs without a "
+            "record are listed too (without it, the runs of the records there).",
+        ),
+    ] = None,
     workers: Annotated[
         int, typer.Option(min=1, help="Runs at a time, for the wall time left.")
     ] = os.cpu_count() or 1,
@@ -219,11 +224,18 @@ def progress(
     """How far a comparison is: each run's epochs, pace and time left, and the grid's wall
     time left on --workers (from the records' timings; nothing is trained)."""
     from gc_lib.results.grid_progress import grid_progress, progress_markdown
-    from gc_lib.results.records import RecordError
-    from gc_lib.results.run_store import RunDirError
+    from gc_lib.results.records import RecordError, pool_records
+    from gc_lib.results.run_store import RunDirError, RunStore
 
     try:
-        _, pooled = _pooled_spec(spec_file, records)
+        if spec_file is not None:
+            _, pooled = _pooled_spec(spec_file, records)
+        else:
+            found = _record_dirs(records)
+            if not found:
+                raise UsageError(f"records: no run record (manifest.json) in {records}")
+            configs = [RunStore(d).read_manifest().config for d in found]
+            pooled = pool_records({(c.name, c.seed): c for c in configs}, found)
     except (RecordError, RunDirError, UsageError, ConfigError) as error:
         raise fail(str(error)) from None
     except ValidationError as error:
@@ -383,12 +395,17 @@ def _pooled_spec(spec_file: Path, records: Path | None) -> tuple[CompareConfig, 
 
     if records is None:
         raise UsageError("records: --spec needs --records (the folder of run records)")
-    if not records.is_dir():
-        raise UsageError(f"records: {records} is not a directory")
+    found = _record_dirs(records)
     spec = comparison_spec(_read_spec(spec_file))
     expected = {(c.name, c.seed): c for c in run_configs(spec)}
-    found = [d for d in sorted(records.iterdir()) if (d / "manifest.json").exists()]
     return spec, pool_records(expected, found)
+
+
+def _record_dirs(records: Path) -> list[Path]:
+    """The run directories (or records) in ``records``: its folders with a manifest."""
+    if not records.is_dir():
+        raise UsageError(f"records: {records} is not a directory")
+    return [d for d in sorted(records.iterdir()) if (d / "manifest.json").exists()]
 
 
 def _spec_records(

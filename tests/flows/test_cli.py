@@ -63,6 +63,7 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["report", "broken", "--out", "rep"], "broken/manifest.json: not valid JSON (EOF"),
         (["failures", "broken"], "run_dirs: broken/manifest.json: not valid JSON (EOF"),
         (["progress", "--spec", "spec.toml", "--records", "nowhere"], "records: nowhere is not"),
+        (["progress", "--records", "adir"], "records: no run record (manifest.json) in adir"),
         (["progress", "--spec", "none.toml", "--records", "adir"], "spec: none.toml does not"),
         (["progress", "--spec", "spec.toml", "--records", "adir"], "gc-x: ga.random_share: In"),
         (["report", "--spec", "spec.toml", "--records", "nowhere"], "records: nowhere is not"),

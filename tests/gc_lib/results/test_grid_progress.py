@@ -85,3 +85,14 @@ def test_progress_of_the_committed_paper_grid(monkeypatch: pytest.MonkeyPatch) -
     assert lines[-1].startswith(
         f"About {total / 60:.1f} run-hours left: {total / 2 / 60:.1f} h on 2 workers"
     )
+
+
+def test_without_a_spec_the_runs_are_the_records_there() -> None:
+    result = CliRunner().invoke(app, ["progress", "--records", str(PAPER / "runs")])
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    assert [line.split(" | ")[:3] for line in lines[2:4]] == [
+        ["| base", "0", "finished"],
+        ["| gc", "0", "finished"],
+    ]
+    assert lines[-1] == "2 of 2 runs finished; 0 of 160 run-epochs left."
