@@ -73,7 +73,7 @@ def run_configs(
     """Every run of the comparison, seed by seed, validated (`ConfigError` names the field);
     with ``only_seeds``, only the runs of those seeds (each must be one of the grid's)."""
     rows = compare.rows()
-    all_seeds = range(max(compare.seeds_of(row) for row in rows))
+    all_seeds = compare.grid_seeds()
     outside = sorted(set(only_seeds or ()) - set(all_seeds))
     if only_seeds is not None and not only_seeds:
         raise ConfigError("only_seeds: no seed given")
@@ -126,9 +126,10 @@ def tabulate(
     failed: list[FailedRun],
     only_seeds: list[int] | None = None,
 ) -> ComparisonSummary:
-    seeds = f"{compare.seeds} seed(s)"
+    total = len(compare.grid_seeds())
+    seeds = f"{total} seed(s)"
     if only_seeds is not None:
-        seeds = f"seed(s) {', '.join(map(str, sorted(only_seeds)))} of {compare.seeds}"
+        seeds = f"seed(s) {', '.join(map(str, sorted(only_seeds)))} of {total}"
     title = f"{compare.benchmark} · {compare.preset} preset · {seeds}"
     files = write_comparison(runs, compare.labels(), Path(directory), title, pairs=compare.pairs())
     run_id = tracking.log_comparison(compare, files, only_seeds)

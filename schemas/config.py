@@ -423,6 +423,10 @@ class CompareConfig(_Strict):
     def seeds_of(self, row: Variant) -> int:
         return row.seeds or self.seeds
 
+    def grid_seeds(self) -> range:
+        """Every seed some row trains: 0 up to the largest row's count."""
+        return range(max(self.seeds_of(row) for row in self.rows()))
+
 
 class RunConfig(_Strict):
     """One training run: a method on a benchmark with one seed, for a number of epochs."""

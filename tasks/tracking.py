@@ -239,15 +239,17 @@ def log_comparison(
 ) -> str:
     """A run of kind ``comparison`` in the benchmark's experiment, with tables and figures.
     Its ``spec.json`` and ``seeds`` param are the spec's; when it tabulates part of the spec's
-    grid, the tag ``only_seeds``, the param ``trained_seeds`` and the run name say which part."""
+    grid, the tag ``only_seeds``, the param ``trained_seeds`` and the run name say which part.
+    ``trained_seeds`` of the whole grid runs to its largest row's count (a variant may have
+    more seeds than the spec's ``seeds``)."""
     rows = files.rows
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
-    chosen = ",".join(map(str, sorted(only_seeds or range(compare.seeds))))
+    seeds = compare.grid_seeds() if only_seeds is None else only_seeds
+    chosen = ",".join(map(str, sorted(seeds)))
     part = {} if only_seeds is None else {"only_seeds": chosen}
-    seeds_name = (
-        f"{compare.seeds}seeds" if only_seeds is None else f"seeds{chosen}of{compare.seeds}"
-    )
+    total = len(compare.grid_seeds())
+    seeds_name = f"{total}seeds" if only_seeds is None else f"seeds{chosen}of{total}"
     run = mlflow_client.create_run(
         experiment_id,
         run_name=f"compare-{compare.preset}-{len(rows)}rows-{seeds_name}",

@@ -1,0 +1,43 @@
+"""The MLflow run of kind ``comparison`` names the seeds it tabulates: the whole grid's (up
+to its largest row's count, which a variant may raise above the spec's ``seeds``) or the part
+``only_seeds`` trained."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mlflow.tracking import MlflowClient
+
+from gc_lib.results.comparison_report import ComparisonFiles
+from schemas.config import CompareConfig
+from tasks.tracking import log_comparison, tracking_uri
+
+SPEC = CompareConfig.model_validate(
+    {
+        "benchmark": "lunar-lander",
+        "preset": "smoke",
+        "seeds": 1,
+        "methods": ["base"],
+        "variants": [{"label": "gc-long", "method": "gc", "seeds": 3}],
+    }
+)
+
+
+def _files(directory: Path) -> ComparisonFiles:
+    curves = directory / "curves.png"
+    curves.write_bytes(b"\x89PNG\r\n\x1a\n")
+    return ComparisonFiles(
+        rows=[], results_md="r", ablation_md="a", tables_md="t", curves=curves, tsne=None
+    )
+
+
+def test_a_variant_with_more_seeds_widens_the_logged_grid(mlflow_store: Path) -> None:
+    assert SPEC.grid_seeds() == range(3)
+    client = MlflowClient(tracking_uri())
+    whole = client.get_run(log_comparison(SPEC, _files(mlflow_store)))
+    assert (whole.data.params["seeds"], whole.data.params["trained_seeds"]) == ("1", "0,1,2")
+    assert whole.info.run_name == "compare-smoke-0rows-3seeds"
+    assert "only_seeds" not in whole.data.tags
+    part = client.get_run(log_comparison(SPEC, _files(mlflow_store), only_seeds=[2, 1]))
+    assert (part.data.params["trained_seeds"], part.data.tags["only_seeds"]) == ("1,2", "1,2")
+    assert part.info.run_name == "compare-smoke-0rows-seeds1,2of3"
