@@ -116,7 +116,9 @@ def compare(
     again = f"compare {'--spec ' + str(spec_file) if spec_file else '...'} --dir {where}"
     if chosen is not None:
         again += f" --only-seeds {','.join(map(str, chosen))}"
-    with interruptible(f"finished runs and committed epochs are kept in {where}", again):
+    progress = f"progress --records {where}" + (f" --spec {spec_file}" if spec_file else "")
+    kept = f"finished runs and committed epochs are kept in {where}"
+    with interruptible(kept, again, progress):
         summary = compare_methods(spec, where, workers, address, chosen)
     from gc_lib.results.comparison import ablation_markdown, results_markdown
 

@@ -52,8 +52,9 @@ def _raise_terminated(signum: int, frame: object) -> None:
 
 
 @contextmanager
-def interruptible(kept: str, again: str) -> Iterator[None]:
-    """Ctrl-C (exit 130) or SIGTERM (exit 143): say what is kept and how to continue.
+def interruptible(kept: str, again: str, progress: str | None = None) -> Iterator[None]:
+    """Ctrl-C (exit 130) or SIGTERM (exit 143): say what is kept, how to continue and (with
+    ``progress``, a ``gcurriculum`` command line) how to see how far it got.
 
     Prefect's flow engine handles SIGTERM itself (the flow marks its MLflow run KILLED), then
     re-sends it to the handler it found, this one.
@@ -66,7 +67,10 @@ def interruptible(kept: str, again: str) -> Iterator[None]:
     except (KeyboardInterrupt, TerminationSignal, Terminated) as error:
         code = 130 if isinstance(error, KeyboardInterrupt) else 143
         what = "interrupted" if code == 130 else "terminated"
-        err.print(f"{what}: {kept}; continue with `gcurriculum {again}`", highlight=False)
+        message = f"{what}: {kept}; continue with `gcurriculum {again}`"
+        if progress is not None:
+            message += f"; how far it got: `gcurriculum {progress}`"
+        err.print(message, highlight=False, soft_wrap=True)
         raise typer.Exit(code=code) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
