@@ -1,0 +1,34 @@
+# Rebuild this folder from the run directories of a (running or finished) 40-epoch compare:
+# the records (runs/), their table and curves, and the failure and retest tables. Run it from
+# the repository root, with gcurriculum on PATH (the README's install):
+#   bash docs/results/lunar-lander-paper40/refresh.sh /work/exp40/runs/lunar-lander-paper40
+# While runs are unfinished the tables are partial (--partial --unfinished); once every run
+# of the spec is finished, they are the full ones. A failing step puts the folder back as it
+# was.
+set -euo pipefail
+source_dir=${1:?usage: refresh.sh COMPARE_DIR (where compare --dir wrote the runs)}
+command -v gcurriculum >/dev/null || { echo "refresh.sh: gcurriculum is not on PATH" >&2; exit 2; }
+[ -d "$source_dir" ] || { echo "refresh.sh: $source_dir is not a directory" >&2; exit 2; }
+here=docs/results/lunar-lander-paper40
+spec=$here/spec.toml
+published=(runs results.md curves.png failures.md retest.md)
+scratch=$(mktemp -d)
+for name in "${published[@]}"; do mv "$here/$name" "$scratch/"; done
+restore() {
+  for name in "${published[@]}"; do rm -rf "${here:?}/$name"; mv "$scratch/$name" "$here/"; done
+  echo "refresh.sh: failed; $here is as it was" >&2
+}
+trap 'restore; rm -rf "$scratch"' ERR
+trap 'rm -rf "$scratch"' EXIT
+# the full tables if every run of the spec is finished, else the partial ones
+partial=()
+gcurriculum report --spec "$spec" --records "$source_dir" --out "$scratch/full" >/dev/null 2>&1 \
+  || partial=(--partial --unfinished)
+gcurriculum report --spec "$spec" --records "$source_dir" "${partial[@]}" --keep "$here/runs" \
+  --out "$scratch/kept" >/dev/null
+gcurriculum report --spec "$spec" --records "$here/runs" "${partial[@]}" --out "$scratch/out" \
+  >/dev/null
+mv "$scratch/out/results.md" "$scratch/out/curves.png" "$here/"
+gcurriculum failures "$here"/runs/*/ --from-epoch 21 > "$here/failures.md"
+gcurriculum retest "$here"/runs/*/ --from-epoch 21 > "$here/retest.md" 2>/dev/null
+gcurriculum progress --spec "$spec" --records "$here/runs" --workers 2
