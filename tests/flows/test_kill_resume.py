@@ -2,8 +2,8 @@
 
 A real training process (``gcurriculum train``) is killed with SIGKILL — its whole process
 group, as a container kill would — in the GA, in training, between training and the commit and
-at a random moment of evaluation, then resumed each time; a second process trains the same
-config straight through. Per-epoch records, the final policy and MLflow's metric history
+at a random moment of evaluation, then resumed each time, on the session's Prefect server; a second process trains the same
+config straight through on an ephemeral server of its own, as on a fresh machine. Per-epoch records, the final policy and MLflow's metric history
 must agree, with exactly one point per metric per epoch.
 """
 
@@ -25,14 +25,18 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
 from tests.agent_state import BACKENDS, same_weights
+from tests.cli import prefect_server_env
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
 TIMING = {"seconds", "eval_seconds"}
 
 
-def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+def _start(args: list[str], cwd: Path, own_server: bool = False) -> subprocess.Popen[str]:
+    """``gcurriculum ARGS`` in its own process group: on the session's Prefect server, or
+    (``own_server``) on an ephemeral one it starts itself, as on a machine without a server."""
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}"}
+    env.update({} if own_server else prefect_server_env())
     return subprocess.Popen(
         [sys.executable, "-m", "flows.cli", *args],
         cwd=cwd,
@@ -83,7 +87,8 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     tmp_path: Path, backend: str
 ) -> None:
     args = [*ARGS, "--set", f"agent.backend={backend}"]
-    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path)
+    # the straight run as on a fresh machine, the interrupted one on the session's server
+    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path, own_server=True)
     assert reference.wait(timeout=600) == 0
     rng = random.Random(0)
     # a random moment of epoch 2's evaluation, as long as it took in the reference run
