@@ -22,6 +22,7 @@ import mlflow
 import numpy as np
 from mlflow import MlflowClient
 from mlflow.entities import Metric, Param
+from mlflow.exceptions import MlflowException
 
 from gc_lib.results.comparison_report import ComparisonFiles
 from gc_lib.results.reporting import epochs_csv, epochs_markdown, training_curve
@@ -72,12 +73,21 @@ under comparison/."""
 
 
 def experiment_id(mlflow_client: MlflowClient, name: str, note: str = EXPERIMENT_NOTE) -> str:
-    """The experiment ``name``, created on first use, tagged as model training."""
+    """The experiment ``name``, created on first use, tagged as model training. Two processes
+    may both find it missing (the first runs of a grid on several Dask workers): the one whose
+    create loses the race reads the winner's."""
     experiment = mlflow_client.get_experiment_by_name(name)
     if experiment is None:
-        return mlflow_client.create_experiment(
-            name, tags={EXPERIMENT_KIND[0]: EXPERIMENT_KIND[1], NOTE: note}
-        )
+        try:
+            return mlflow_client.create_experiment(
+                name, tags={EXPERIMENT_KIND[0]: EXPERIMENT_KIND[1], NOTE: note}
+            )
+        except MlflowException as error:
+            if error.error_code != "RESOURCE_ALREADY_EXISTS":
+                raise
+            experiment = mlflow_client.get_experiment_by_name(name)
+            if experiment is None:
+                raise
     if experiment.tags.get(EXPERIMENT_KIND[0]) != EXPERIMENT_KIND[1]:
         mlflow_client.set_experiment_tag(experiment.experiment_id, *EXPERIMENT_KIND)
     return experiment.experiment_id

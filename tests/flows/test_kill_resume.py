@@ -2,9 +2,10 @@
 
 A real training process (``gcurriculum train``) is killed with SIGKILL — its whole process
 group, as a container kill would — in the GA, in training, between training and the commit and
-at a random moment of evaluation, then resumed each time, on the session's Prefect server; a second process trains the same
-config straight through on an ephemeral server of its own, as on a fresh machine. Per-epoch records, the final policy and MLflow's metric history
-must agree, with exactly one point per metric per epoch.
+at a random moment of evaluation, then resumed each time, on the session's Prefect server; a
+second process trains the same config straight through on an ephemeral server of its own, as on
+a fresh machine. Per-epoch records, the final policy and MLflow's metric history must agree,
+with exactly one point per metric per epoch.
 """
 
 from __future__ import annotations

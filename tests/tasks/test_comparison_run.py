@@ -10,7 +10,7 @@ from mlflow.tracking import MlflowClient
 
 from gc_lib.results.comparison_report import ComparisonFiles
 from schemas.config import CompareConfig
-from tasks.tracking import log_comparison, tracking_uri
+from tasks.tracking import experiment_id, log_comparison, tracking_uri
 
 SPEC = CompareConfig.model_validate(
     {
@@ -41,3 +41,21 @@ def test_a_variant_with_more_seeds_widens_the_logged_grid(mlflow_store: Path) ->
     part = client.get_run(log_comparison(SPEC, _files(mlflow_store), only_seeds=[2, 1]))
     assert (part.data.params["trained_seeds"], part.data.tags["only_seeds"]) == ("1,2", "1,2")
     assert part.info.run_name == "compare-smoke-0rows-seeds1,2of3"
+
+
+class _LookedBeforeAnotherCreated(MlflowClient):
+    """A real client whose first look for an experiment was made just before another process
+    created it (what two Dask workers starting a grid's first runs at once do)."""
+
+    looked = False
+
+    def get_experiment_by_name(self, name: str):  # type: ignore[no-untyped-def]
+        if not self.looked:
+            self.looked = True
+            return None
+        return super().get_experiment_by_name(name)
+
+
+def test_an_experiment_created_by_another_process_meanwhile_is_used(mlflow_store: Path) -> None:
+    winner = experiment_id(MlflowClient(tracking_uri()), "raced")
+    assert experiment_id(_LookedBeforeAnotherCreated(tracking_uri()), "raced") == winner
