@@ -255,10 +255,10 @@ def log_comparison(
     rows = files.rows
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, compare.benchmark)
-    seeds = compare.grid_seeds() if only_seeds is None else only_seeds
-    chosen = ",".join(map(str, sorted(seeds)))
+    grid = compare.grid_seeds()
+    chosen = ",".join(map(str, sorted(grid if only_seeds is None else only_seeds)))
     part = {} if only_seeds is None else {"only_seeds": chosen}
-    total = len(compare.grid_seeds())
+    total = len(grid)
     seeds_name = f"{total}seeds" if only_seeds is None else f"seeds{chosen}of{total}"
     run = mlflow_client.create_run(
         experiment_id,

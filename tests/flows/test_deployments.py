@@ -15,6 +15,7 @@ from mlflow import MlflowClient
 from flows.deployments import training_deployment
 from schemas.config import RunConfig
 from schemas.presets import build_config
+from tests.cli import prefect_server_env
 
 
 def test_deployment_parameters_round_trip_and_schedule() -> None:
@@ -33,12 +34,11 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     started through the API: the second waits for the first (concurrency limit 1)."""
     from prefect import get_client
     from prefect.deployments import run_deployment
-    from prefect.settings import PREFECT_API_URL
 
     root = Path(__file__).resolve().parents[2]
     env = {
         **os.environ,
-        "PREFECT_API_URL": str(PREFECT_API_URL.value()),
+        **prefect_server_env(),
         "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}",
     }
     prefect = [sys.executable, "-m", "prefect"]
