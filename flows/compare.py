@@ -131,7 +131,14 @@ def tabulate(
     if only_seeds is not None:
         seeds = f"seed(s) {', '.join(map(str, sorted(only_seeds)))} of {total}"
     title = f"{compare.benchmark} · {compare.preset} preset · {seeds}"
-    files = write_comparison(runs, compare.labels(), Path(directory), title, pairs=compare.pairs())
+    files = write_comparison(
+        runs,
+        compare.labels(),
+        Path(directory),
+        title,
+        pairs=compare.pairs(),
+        seed_pairs=compare.seed_pairs(),
+    )
     run_id = tracking.log_comparison(compare, files, only_seeds)
     create_table_artifact(
         key=artifact_key(f"{compare.benchmark}-comparison"),

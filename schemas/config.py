@@ -336,6 +336,7 @@ class CompareConfig(_Strict):
     **Paired re-training**: with ``starts``, seed ``k`` of every row warm-starts from
     ``starts[k]`` (``init_from``), so the rows continue the same policies with the same seeds,
     and the tables add each row's paired differences to ``paired_with``, start by start.
+    From scratch, the tables compare each row with ``compared_with`` over seeds instead.
     """
 
     benchmark: BenchmarkId = Field(description="Benchmark to compare on.")
@@ -358,6 +359,12 @@ class CompareConfig(_Strict):
         None,
         description="With starts: the row every other row is compared with, start by start "
         "(its label; None: the first row).",
+    )
+    compared_with: str | None = Field(
+        None,
+        description="From scratch (no starts): the row every other row is compared with over "
+        "seeds (95 % intervals, Welch's and Mann-Whitney tests, ratio of the means; its label; "
+        "None: the first row). With starts, paired_with does this start by start.",
     )
     also_paired: list[tuple[str, str]] = Field(
         default_factory=list,
@@ -389,6 +396,14 @@ class CompareConfig(_Strict):
                 raise ValueError("paired_with: only with starts (paired re-training)")
             if self.paired_with not in labels:
                 raise ValueError(f"paired_with: no row {self.paired_with!r} (rows: {labels})")
+        if self.compared_with is not None:
+            if self.starts:
+                raise ValueError(
+                    "compared_with: only from scratch (with starts, paired_with compares start "
+                    "by start)"
+                )
+            if self.compared_with not in labels:
+                raise ValueError(f"compared_with: no row {self.compared_with!r} (rows: {labels})")
         if self.also_paired and not self.starts:
             raise ValueError("also_paired: only with starts (paired re-training)")
         for row, reference in self.also_paired:
@@ -412,6 +427,14 @@ class CompareConfig(_Strict):
             return []
         pairs = [(label, reference) for label in self.labels() if label != reference]
         return pairs + [p for p in self.also_paired if p not in pairs]
+
+    def seed_pairs(self) -> list[tuple[str, str]]:
+        """From scratch: every row against ``compared_with`` (or the first row), compared over
+        seeds; none with starts (`pairs` holds those) or with a single row."""
+        if self.starts:
+            return []
+        reference = self.compared_with or self.labels()[0]
+        return [(label, reference) for label in self.labels() if label != reference]
 
     def rows(self) -> list[Variant]:
         """Every row, methods first."""

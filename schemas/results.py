@@ -383,3 +383,41 @@ class PairedRow(_Record):
     pairs: int = Field(ge=1, description="Start policies both rows finished.")
     final: PairedDifference = Field(description="The last epoch's policies.")
     selected: PairedDifference = Field(description="The validation-selected policies.")
+
+
+class SeedInterval(_Record):
+    """A row's mean over its seeds with the 95 % t-interval of that mean."""
+
+    seeds: int = Field(ge=1)
+    mean: float
+    ci_low: float | None = Field(description="None with a single seed.")
+    ci_high: float | None
+
+
+class SeedDifference(_Record):
+    """One figure of two from-scratch rows, compared over their (independent) seeds."""
+
+    row: SeedInterval
+    reference: SeedInterval
+    apart: bool = Field(description="Both 95 % intervals exist and do not overlap.")
+    difference: float = Field(description="Row's mean minus the reference's.")
+    ci_low: float | None = Field(
+        description="Welch's 95 % interval of the difference (None: fewer than two seeds in a "
+        "row, or no spread in either)."
+    )
+    ci_high: float | None
+    welch_p: float | None = Field(None, ge=0, le=1, description="Welch's t-test, two-sided.")
+    mann_whitney_p: float = Field(ge=0, le=1, description="Mann-Whitney U, two-sided (exact).")
+    ratio: float | None = Field(description="Row's mean over the reference's (None: that is 0).")
+
+
+class SeedComparisonRow(_Record):
+    """A from-scratch row against the reference row, seed-level (not paired: run ``k`` of
+    two rows shares a seed number, not a start)."""
+
+    label: str
+    reference: str
+    final: SeedDifference = Field(description="Failure rate of the last epoch's policies.")
+    selected: SeedDifference = Field(description="Failure rate of the validation-selected ones.")
+    final_reward: SeedDifference
+    selected_reward: SeedDifference

@@ -186,9 +186,11 @@ def report(
 
     try:
         pairs: list[tuple[str, str]] = []
+        seed_pairs: list[tuple[str, str]] = []
         note = ""
         if spec_file is not None:
-            runs, title, pairs, note = _spec_records(spec_file, records, partial, unfinished)
+            runs, title, spec, note = _spec_records(spec_file, records, partial, unfinished)
+            pairs, seed_pairs = spec.pairs(), spec.seed_pairs()
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
         row_labels = check_pooled(runs)
@@ -197,7 +199,14 @@ def report(
     except ValidationError as error:
         raise fail(f"spec: {format_validation_error(error)}") from None
     files = write_comparison(
-        runs, row_labels, out_dir, title, per_run_tables=True, pairs=pairs, note=note
+        runs,
+        row_labels,
+        out_dir,
+        title,
+        per_run_tables=True,
+        pairs=pairs,
+        seed_pairs=seed_pairs,
+        note=note,
     )
     if keep is not None:
         keep_records(runs, keep, curricula=curricula)
@@ -412,9 +421,9 @@ def _record_dirs(records: Path) -> list[Path]:
 
 def _spec_records(
     spec_file: Path, records: Path | None, partial: bool, unfinished: bool
-) -> tuple[list, str, list[tuple[str, str]], str]:
-    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), and
-    the tables' note on what they leave out."""
+) -> tuple[list, str, CompareConfig, str]:
+    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), the
+    spec, and the tables' note on what they leave out."""
     spec, pooled = _pooled_spec(spec_file, records)
     gaps = pooled.gaps(unfinished=unfinished)
     if gaps and not partial:
@@ -423,4 +432,4 @@ def _spec_records(
         err.print(f"left out: {gap}", highlight=False)
     title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
     runs = pooled.tabulated(unfinished=unfinished)
-    return runs, title, spec.pairs(), pooled.gaps_note(unfinished=unfinished)
+    return runs, title, spec, pooled.gaps_note(unfinished=unfinished)

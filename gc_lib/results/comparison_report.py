@@ -21,8 +21,9 @@ from gc_lib.results.paired import paired_markdown, paired_rows
 from gc_lib.results.reporting import epochs_markdown
 from gc_lib.results.run_outcomes import run_outcomes_markdown
 from gc_lib.results.run_store import RunStore
+from gc_lib.results.seed_comparison import seed_markdown, seed_rows
 from schemas import Genome
-from schemas.results import MethodResult, PairedRow, RunSummary
+from schemas.results import MethodResult, PairedRow, RunSummary, SeedComparisonRow
 
 TSNE_BACKGROUND = 300
 """Test scenarios drawn as the background of the tSNE map."""
@@ -39,6 +40,8 @@ class ComparisonFiles:
     tsne: Path | None
     paired: list[PairedRow] = field(default_factory=list)
     """Paired re-training: each (row, reference) pair, start by start."""
+    over_seeds: list[SeedComparisonRow] = field(default_factory=list)
+    """From scratch: each (row, reference) pair compared over seeds."""
 
 
 def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
@@ -59,13 +62,16 @@ def write_comparison(
     *,
     per_run_tables: bool = False,
     pairs: Sequence[tuple[str, str]] = (),
+    seed_pairs: Sequence[tuple[str, str]] = (),
     note: str = "",
 ) -> ComparisonFiles:
     """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with
-    (row, reference) ``pairs`` (paired re-training) the paired table too; ``note`` (what the
-    tables are short of) under the title."""
+    (row, reference) ``pairs`` (paired re-training) the paired table too, with ``seed_pairs``
+    (rows from scratch) the seed-level one; ``note`` (what the tables are short of) under the
+    title."""
     rows = method_results(runs, labels)
     paired = paired_rows(runs, pairs)
+    over_seeds = seed_rows(rows, seed_pairs)
     benchmark = runs[0].benchmark
     directory.mkdir(parents=True, exist_ok=True)
     curves = comparison_curves(runs, labels, directory / "curves.png", title)
@@ -78,6 +84,8 @@ def write_comparison(
     parts = [f"# {title}\n", *([note] if note else []), results_md]
     if paired:
         parts += ["## Paired differences\n", paired_markdown(paired)]
+    if over_seeds:
+        parts += ["## Differences over seeds\n", seed_markdown(over_seeds)]
     parts += ["## Ablation\n", ablation_md]
     parts += ["## Runs\n", run_outcomes_markdown(runs)]
     parts.append("![failure rate per training step and per environment step](curves.png)\n")
@@ -90,4 +98,6 @@ def write_comparison(
             text += f"\n## {run.label}, seed {run.seed} (`{run.run_dir}`)\n\n"
             text += epochs_markdown(run.epochs)
     (directory / "results.md").write_text(text)
-    return ComparisonFiles(rows, results_md, ablation_md, tables_md, curves, tsne, paired)
+    return ComparisonFiles(
+        rows, results_md, ablation_md, tables_md, curves, tsne, paired, over_seeds
+    )

@@ -68,6 +68,7 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
         "comparison/results.md",
         "comparison/ablation.md",
         "comparison/rows.json",
+        "comparison/over_seeds.md",
         "comparison/curves.png",
         "comparison/tsne.png",
     }
@@ -78,6 +79,9 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     table = (directory / "results.md").read_text()
     assert all(f"| {m} |" in table for m in [*methods, "gc-generation"])
     assert "](curves.png)" in table and "](tsne.png)" in table
+    # every row from scratch against the first, over its one seed
+    assert f"| {methods[1]} − {methods[0]} | final | 1 / 1 |" in table
+    assert f"| gc-generation − {methods[0]} | selected | 1 / 1 |" in table
     for figure in ("curves.png", "tsne.png"):
         assert (directory / figure).read_bytes().startswith(b"\x89PNG")
 

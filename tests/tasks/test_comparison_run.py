@@ -59,3 +59,32 @@ class _LookedBeforeAnotherCreated(MlflowClient):
 def test_an_experiment_created_by_another_process_meanwhile_is_used(mlflow_store: Path) -> None:
     winner = experiment_id(MlflowClient(tracking_uri()), "raced")
     assert experiment_id(_LookedBeforeAnotherCreated(tracking_uri()), "raced") == winner
+
+
+def test_the_seed_level_table_is_logged_with_the_comparison(mlflow_store: Path) -> None:
+    from gc_lib.results.seed_comparison import seed_difference, seed_markdown
+    from schemas.results import SeedComparisonRow
+
+    d = seed_difference([0.01, 0.02], [0.05, 0.07])
+    over = [
+        SeedComparisonRow(
+            label="gc-long",
+            reference="base",
+            final=d,
+            selected=d,
+            final_reward=d,
+            selected_reward=d,
+        )
+    ]
+    files = _files(mlflow_store)
+    client = MlflowClient(tracking_uri())
+    plain = log_comparison(SPEC, files)
+    logged = log_comparison(SPEC, ComparisonFiles(**{**files.__dict__, "over_seeds": over}))
+    names = {a.path for a in client.list_artifacts(logged, "comparison")}
+    assert "comparison/over_seeds.md" in names and "comparison/paired.md" not in names
+    assert "comparison/over_seeds.md" not in {
+        a.path for a in client.list_artifacts(plain, "comparison")
+    }
+    text = Path(client.download_artifacts(logged, "comparison/over_seeds.md", str(mlflow_store)))
+    assert text.read_text() == seed_markdown(over)
+    assert "| gc-long − base | final | 2 / 2 |" in text.read_text()
