@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -11,6 +13,26 @@ from gc_lib.benchmarks.lunar_lander import heuristic_actions as heuristic_policy
 from tests.fixtures import mlflow_store, prefect_server  # noqa: F401  (fixtures for the suite)
 
 torch.set_num_threads(1)  # as every run; a CPU of its own comes with the first task
+
+
+def _absl_handler_on_the_real_stderr() -> None:
+    """absl (imported with SBX's JAX stack) builds its logging handler on the ``sys.stderr`` of
+    its import: under pytest, a capture stream. Prefect's first import configures logging
+    (``logging.config.dictConfig``), which closes every handler; when that import happens in
+    an in-process CLI call (typer's CliRunner, which swaps ``sys.stderr``), absl's handler
+    closes the stream it holds, as it is neither the current nor the real stderr: pytest's
+    capture, and the rest of the session fails with "I/O operation on closed file" (seen:
+    tests/gc_lib/results/test_curriculum_retest.py, then test_grid_progress.py, in one
+    process). A real process never meets this (its stderr is the real one); the tests point
+    absl's handler at the real stderr, which absl never closes."""
+    try:
+        from absl import logging as absl_logging
+    except ImportError:  # no absl: no such handler
+        return
+    absl_logging.get_absl_handler().python_handler.stream = sys.__stderr__
+
+
+_absl_handler_on_the_real_stderr()
 
 
 def zero_policy(observations: np.ndarray) -> np.ndarray:

@@ -155,12 +155,18 @@ def ablation_markdown(rows: Sequence[MethodResult]) -> str:
     return "\n".join(lines) + "\n"
 
 
+LOW_RATES = (0, 0.5, 1, 2, 5, 10, 20, 50, 100)
+"""Ticks of the panel where converged policies' failure rates (a few percent) are told apart."""
+
+
 def comparison_curves(
     runs: Sequence[RunSummary], labels: Sequence[str], path: Path, title: str
 ) -> Path:
-    """Test failure rate per row (mean over seeds, ± s.e. band) against training steps and
-    against all environment steps (training + search)."""
-    fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.2))
+    """Test failure rate per row (mean over seeds, ± s.e. band) against training steps, against
+    all environment steps (training + search), and against training steps on a scale linear
+    below 1 % and logarithmic above (where converged policies differ: 0.5 % against 2 % is
+    flat on a linear 0-100 axis)."""
+    fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
     for i, label in enumerate(labels):
         color, marker = method_style(i)
         group = [r for r in runs if r.label == label]
@@ -173,18 +179,27 @@ def comparison_curves(
         mean = fail.mean(0)
         se = fail.std(0, ddof=1) / np.sqrt(len(group)) if len(group) > 1 else np.zeros(n)
         name = f"{label} ({len(group)} seeds)" if len(group) > 1 else label
-        for ax, x in ((axes[0], trained), (axes[1], steps)):
+        for ax, x in ((axes[0], trained), (axes[1], steps), (axes[2], trained)):
             ax.plot(x, mean, color=color, marker=marker, markersize=4, label=name)
-            ax.fill_between(x, mean - se, mean + se, color=color, alpha=0.2)
+            ax.fill_between(x, np.maximum(mean - se, 0), mean + se, color=color, alpha=0.2)
     axes[0].set(xlabel="training steps", ylabel="test failure rate (%)", ylim=(0, 100))
-    axes[0].xaxis.set_major_formatter(_thousands)
     axes[1].set(
         xlabel="environment steps (training + search, log scale)",
         ylabel="test failure rate (%)",
         xscale="log",
     )
     axes[1].set_ylim(0, 100)
-    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    axes[2].set_yscale("symlog", linthresh=1.0, linscale=0.5)
+    axes[2].set(
+        xlabel="training steps",
+        ylabel="test failure rate (%, log scale above 1 %)",
+        ylim=(0, 100),
+        yticks=LOW_RATES,
+    )
+    axes[2].yaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: f"{v:g}"))
+    for ax in (axes[0], axes[2]):
+        ax.xaxis.set_major_formatter(_thousands)
+    axes[2].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return save_figure(fig, axes, path, title)
 
 
