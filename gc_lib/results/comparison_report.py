@@ -1,7 +1,8 @@
 """The files a comparison leaves for a person to read: ``results.md`` (the paper's tables, per
-seed), ``curves.png`` (failure rate against training and environment steps) and ``tsne.png``
-(the curricula mapped by genetic distance). `gcurriculum compare` and `gcurriculum report`
-both write them through `write_comparison`.
+seed, and the rows' differences), ``curves.png`` (failure rate against training and
+environment steps, and on a log scale) and ``tsne.png`` (the curricula mapped by genetic
+distance). `gcurriculum compare` and `gcurriculum report` both write them through
+`write_comparison`.
 """
 
 from __future__ import annotations
