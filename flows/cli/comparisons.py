@@ -179,7 +179,9 @@ def report(
     ] = None,
     curricula: Annotated[bool, typer.Option(help="--keep: the curricula too.")] = False,
 ) -> None:
-    """Tabulate finished or partial runs (no training): per-method table, curves, epochs."""
+    """Tabulate finished or partial runs (no training): per-method table, each row's
+    differences over seeds from the first row (or from the spec's compared_with; paired
+    differences for a spec with starts), curves, epochs."""
     from gc_lib.results.comparison_report import write_comparison
     from gc_lib.results.records import RecordError, check_pooled, keep_records
     from gc_lib.results.run_store import RunDirError
@@ -194,6 +196,8 @@ def report(
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
         row_labels = check_pooled(runs)
+        if spec_file is None:  # listed runs: every row against the first, over seeds
+            seed_pairs = [(label, row_labels[0]) for label in row_labels[1:]]
     except (RecordError, RunDirError, UsageError, ConfigError) as error:
         raise fail(str(error)) from None
     except ValidationError as error:

@@ -421,3 +421,5 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     text = (root / "report3" / "results.md").read_text()
     row = f"1 | {final.mean_reward:.2f} ± {final.reward_stderr:.2f} |"
     assert f"| gc | {row}" in text and f"| gc-again | {row}" in text
+    # listed runs: every row against the first over seeds (one run each, the same one)
+    assert "| gc-again − gc | final | 1 / 1 |" in text and "| +0.00 — | — | 1 | 1.00 |" in text
