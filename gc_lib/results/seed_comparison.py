@@ -135,11 +135,10 @@ def seed_markdown(rows: Sequence[SeedComparisonRow]) -> str:
     lines = [
         "Over seeds (runs from scratch are independent, so not paired): each row's mean "
         "failure rate (%) over its seeds with the 95 % t-interval of that mean (clipped to "
-        "0-100), the "
-        "reference row's, whether the two intervals are apart; the difference row − reference "
-        "in percentage points (negative: fewer failures) with Welch's 95 % interval and "
-        "t-test p; the Mann-Whitney U p; the ratio of the means; the reward difference with "
-        "Welch's 95 % interval.",
+        "0-100), the reference row's, whether the two intervals are apart; the difference "
+        "row − reference in percentage points (negative: fewer failures) with Welch's 95 % "
+        "interval and t-test p; the Mann-Whitney U p; the ratio of the means; the reward "
+        "difference with Welch's 95 % interval.",
         "",
         "| row − reference | policy | seeds | row (%) [95 % CI] | reference (%) [95 % CI] "
         "| apart | difference [Welch 95 % CI] | Welch p | Mann-Whitney p | ratio "
