@@ -425,16 +425,19 @@ class CompareConfig(_Strict):
         reference = self.reference
         if reference is None:
             return []
-        pairs = [(label, reference) for label in self.labels() if label != reference]
+        pairs = self._against(reference)
         return pairs + [p for p in self.also_paired if p not in pairs]
+
+    def _against(self, reference: str) -> list[tuple[str, str]]:
+        """(row, reference) for every other row, in table order."""
+        return [(label, reference) for label in self.labels() if label != reference]
 
     def seed_pairs(self) -> list[tuple[str, str]]:
         """From scratch: every row against ``compared_with`` (or the first row), compared over
         seeds; none with starts (`pairs` holds those) or with a single row."""
         if self.starts:
             return []
-        reference = self.compared_with or self.labels()[0]
-        return [(label, reference) for label in self.labels() if label != reference]
+        return self._against(self.compared_with or self.labels()[0])
 
     def rows(self) -> list[Variant]:
         """Every row, methods first."""

@@ -25,10 +25,8 @@ from mlflow.entities import Metric, Param
 from mlflow.exceptions import MlflowException
 
 from gc_lib.results.comparison_report import ComparisonFiles
-from gc_lib.results.paired import paired_markdown
 from gc_lib.results.reporting import epochs_csv, epochs_markdown, training_curve
 from gc_lib.results.run_store import RunStore
-from gc_lib.results.seed_comparison import seed_markdown
 from schemas import metrics as M
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
@@ -288,10 +286,10 @@ def log_comparison(
     mlflow_client.log_text(run_id, compare.model_dump_json(indent=2), "comparison/spec.json")
     mlflow_client.log_text(run_id, files.results_md, "comparison/results.md")
     mlflow_client.log_text(run_id, files.ablation_md, "comparison/ablation.md")
-    if files.paired:
-        mlflow_client.log_text(run_id, paired_markdown(files.paired), "comparison/paired.md")
-    if files.over_seeds:
-        mlflow_client.log_text(run_id, seed_markdown(files.over_seeds), "comparison/over_seeds.md")
+    if files.paired_md:
+        mlflow_client.log_text(run_id, files.paired_md, "comparison/paired.md")
+    if files.over_seeds_md:
+        mlflow_client.log_text(run_id, files.over_seeds_md, "comparison/over_seeds.md")
     mlflow_client.log_text(
         run_id, json.dumps([r.model_dump() for r in rows], indent=2), "comparison/rows.json"
     )

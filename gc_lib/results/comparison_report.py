@@ -43,6 +43,10 @@ class ComparisonFiles:
     """Paired re-training: each (row, reference) pair, start by start."""
     over_seeds: list[SeedComparisonRow] = field(default_factory=list)
     """From scratch: each (row, reference) pair compared over seeds."""
+    paired_md: str = ""
+    """The paired table as written to ``results.md`` (empty without pairs)."""
+    over_seeds_md: str = ""
+    """The seed-level table as written to ``results.md`` (empty without it)."""
 
 
 def _tsne_background(runs: Sequence[RunSummary]) -> list[Genome]:
@@ -82,11 +86,13 @@ def write_comparison(
     )
     results_md = results_markdown(rows, benchmark)
     ablation_md = ablation_markdown(rows)
+    paired_md = paired_markdown(paired) if paired else ""
+    over_seeds_md = seed_markdown(over_seeds) if over_seeds else ""
     parts = [f"# {title}\n", *([note] if note else []), results_md]
-    if paired:
-        parts += ["## Paired differences\n", paired_markdown(paired)]
-    if over_seeds:
-        parts += ["## Differences over seeds\n", seed_markdown(over_seeds)]
+    if paired_md:
+        parts += ["## Paired differences\n", paired_md]
+    if over_seeds_md:
+        parts += ["## Differences over seeds\n", over_seeds_md]
     parts += ["## Ablation\n", ablation_md]
     parts += ["## Runs\n", run_outcomes_markdown(runs)]
     parts.append("![failure rate per training step and per environment step](curves.png)\n")
@@ -100,5 +106,14 @@ def write_comparison(
             text += epochs_markdown(run.epochs)
     (directory / "results.md").write_text(text)
     return ComparisonFiles(
-        rows, results_md, ablation_md, tables_md, curves, tsne, paired, over_seeds
+        rows,
+        results_md,
+        ablation_md,
+        tables_md,
+        curves,
+        tsne,
+        paired,
+        over_seeds,
+        paired_md,
+        over_seeds_md,
     )

@@ -79,7 +79,8 @@ def test_the_seed_level_table_is_logged_with_the_comparison(mlflow_store: Path) 
     files = _files(mlflow_store)
     client = MlflowClient(tracking_uri())
     plain = log_comparison(SPEC, files)
-    logged = log_comparison(SPEC, ComparisonFiles(**{**files.__dict__, "over_seeds": over}))
+    table = {"over_seeds": over, "over_seeds_md": seed_markdown(over)}
+    logged = log_comparison(SPEC, ComparisonFiles(**{**files.__dict__, **table}))
     names = {a.path for a in client.list_artifacts(logged, "comparison")}
     assert "comparison/over_seeds.md" in names and "comparison/paired.md" not in names
     assert "comparison/over_seeds.md" not in {
