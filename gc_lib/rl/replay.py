@@ -3,11 +3,19 @@
 Replays are exact: the same genome and the same actions give the same trajectory bit for bit,
 and `Replay.recorded` (one gene per scenario draw) replays identically to the genome it came
 from, even when that genome was shorter than the scenario needed.
+
+A rendered replay draws only the frames its GIF shows: every ``stride``-th step (and the last,
+where the episode ends), the stride chosen so that the GIF plays in the environment's own time
+at no more than `GIF_FPS` frames per second (LunarLander's 50 steps a second: every 2nd step;
+Hopper's and Walker's 125: every 5th). Software OpenGL draws a MuJoCo frame in tens of
+milliseconds to a few tenths of a second, so drawing the frames a GIF drops was most of a
+MuJoCo render's time.
 """
 
 from __future__ import annotations
 
 import gc
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +26,11 @@ import numpy as np
 from gc_lib.benchmarks import make_env
 from gc_lib.rl.policies import Policy
 from schemas import Genome
+
+GIF_FPS = 25
+"""At most this many GIF frames per second of episode time (GIF delays are in 1/100 s)."""
+DEFAULT_RENDER_FPS = 30
+"""Steps per second of an environment whose metadata has no ``render_fps``."""
 
 
 class RenderError(RuntimeError):
@@ -57,13 +70,14 @@ def replay_genome(
     *,
     max_episode_steps: int | None = None,
     render_to: Path | None = None,
-    fps: int = 30,
     env_options: dict[str, Any] | None = None,
 ) -> Replay:
     """Play ``genome`` once with ``policy`` (one observation at a time).
 
     ``max_episode_steps`` None: the benchmark's own budget. ``env_options``: what else the
     run's environments were made with (a gymnasium environment's failure spec).
+    ``render_to``: a GIF of the episode in real time (see the module docstring); rendering
+    does not change the trajectory.
     """
     options = dict(env_options or {})
     if max_episode_steps is not None:
@@ -80,6 +94,8 @@ def replay_genome(
     obs, info = env.reset(options={"genome": genome})
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}
     observations, actions, rewards = [obs], [], []
+    steps_per_second = float(env.metadata.get("render_fps") or DEFAULT_RENDER_FPS)
+    stride = gif_stride(steps_per_second)
     frames = [_first_frame(env, genome.benchmark)] if render_to is not None else []
     while True:
         action = np.asarray(policy(obs[None, :]))[0]
@@ -87,9 +103,10 @@ def replay_genome(
         observations.append(obs)
         actions.append(action)
         rewards.append(reward)
-        if render_to is not None:
+        ended = terminated or truncated
+        if render_to is not None and (len(rewards) % stride == 0 or ended):
             frames.append(env.render())
-        if terminated or truncated:
+        if ended:
             break
     replay = Replay(
         genome=genome,
@@ -104,7 +121,7 @@ def replay_genome(
     )
     env.close()
     if render_to is not None:
-        write_gif(frames, render_to, fps=fps)
+        write_gif(frames, render_to, frame_ms=1000 * stride / steps_per_second)
     return replay
 
 
@@ -136,13 +153,18 @@ def _render_failure(benchmark: str, error: Exception) -> str:
     )
 
 
-def write_gif(
-    frames: list[np.ndarray], path: Path, fps: int = 30, every: int = 2, downscale: int = 2
-) -> Path:
-    """Write every ``every``-th frame, ``downscale`` times smaller, as an animated GIF."""
+def gif_stride(steps_per_second: float, gif_fps: int = GIF_FPS) -> int:
+    """Render every this-many steps: the smallest stride showing at most ``gif_fps`` frames
+    per second of episode time (50 steps/s → 2, 125 → 5, 25 or fewer → 1)."""
+    return max(1, math.ceil(steps_per_second / gif_fps - 1e-9))
+
+
+def write_gif(frames: list[np.ndarray], path: Path, frame_ms: float, downscale: int = 2) -> Path:
+    """Write ``frames``, ``downscale`` times smaller, as a looping GIF showing each frame for
+    ``frame_ms`` milliseconds."""
     import imageio.v3 as iio
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    clip = np.stack(frames[::every])[:, ::downscale, ::downscale]
-    iio.imwrite(path, clip, duration=1000 * every / fps, loop=0)
+    clip = np.stack(frames)[:, ::downscale, ::downscale]
+    iio.imwrite(path, clip, duration=frame_ms, loop=0)
     return path
