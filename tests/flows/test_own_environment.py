@@ -24,6 +24,7 @@ from schemas.config import CompareConfig, FailureSpec
 from schemas.presets import build_config
 from tasks import registry
 from tasks.tracking import load_registered_policy, tracking_uri
+from tests.cli import prefect_server_env
 
 ENVIRONMENTS = {
     "Pendulum-v1": ({"kind": "return_below", "threshold": -400.0}, 2),
@@ -106,7 +107,8 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     (package / "__init__.py").write_text("")
     shutil.copy(Path(tests.envs.gusty.__file__), package / "windy.py")
     script = Path(sys.executable).parent / "gcurriculum"
-    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}"}
+    tracking = {"MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}"}
+    env = {**os.environ, **tracking, **prefect_server_env()}  # not an ephemeral server of its own
     env.pop("PYTHONPATH", None)
 
     def cli(*args: str) -> subprocess.CompletedProcess[str]:
