@@ -1,125 +1,98 @@
-"""Every committed experiment report is rebuilt from the run records committed beside it.
+"""Every committed experiment table is rebuilt from the run records committed beside it.
 
-An experiment folder under ``docs/results/`` that holds a ``spec.toml``, a ``runs/`` folder of
-records (written by ``gcurriculum report --keep``) and a ``results.md`` must give back exactly
-that ``results.md`` when ``gcurriculum report --spec ... --records .../runs`` runs on a clean
-clone: the published tables come from the repository alone, and a record that is missing, doubled
-or of another config fails here (the pooling refuses it). A partial table (of an experiment
-stopped or still running: its ``results.md`` says "Partial tables" and which runs it leaves out
-or has unfinished) is rebuilt with ``--partial`` (and ``--unfinished``), and must name the same
-gaps. A ``failures.md`` beside a ``runs/`` folder is what ``gcurriculum failures runs/*`` prints
-on its records, a ``retest.md`` what ``gcurriculum retest runs/*`` prints on the curriculum
-retests they keep (both with ``--from-epoch N`` where the table begins "Epochs N on."). A script
-committed beside the table it prints (``<name>.py`` and ``<name>.md``)
-must print that table again.
+``docs/results/rebuild.py`` (one command for all of them) finds what to rebuild and how; here
+each of those rebuilds must give back exactly the committed text:
+
+- an experiment folder's ``results.md`` (``spec.toml`` + ``runs/`` of records written by
+  ``gcurriculum report --keep``): the published tables come from the repository alone, and a
+  record that is missing, doubled or of another config fails here (the pooling refuses it). A
+  partial table (of an experiment stopped or still running) is rebuilt with ``--partial`` (and
+  ``--unfinished``) and must name the same gaps;
+- a ``failures.md`` / ``retest.md`` beside a ``runs/`` folder: what ``gcurriculum failures`` /
+  ``retest`` print on those records (a record cannot replay: retest reads the retests it keeps);
+- a script committed beside the table it prints (``<name>.py`` and ``<name>.md``).
 """
 
 from __future__ import annotations
 
-import re
-import subprocess
+import importlib.util
+import shutil
 import sys
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
-
-from flows.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = sorted(
-    p.parent.relative_to(ROOT)
-    for p in (ROOT / "docs" / "results").rglob("spec.toml")
-    if (p.parent / "runs").is_dir() and (p.parent / "results.md").is_file()
+_spec = importlib.util.spec_from_file_location(
+    "docs_results_rebuild", ROOT / "docs" / "results" / "rebuild.py"
 )
+assert _spec is not None and _spec.loader is not None
+rebuild = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(rebuild)
 
 
-def test_some_experiment_keeps_its_records() -> None:
-    assert EXPERIMENTS, "no folder under docs/results holds spec.toml, runs/ and results.md"
+def _same(rebuilt) -> None:
+    assert rebuilt.content.decode() == (ROOT / rebuilt.path).read_text(), rebuilt.path
 
 
-@pytest.mark.parametrize("folder", EXPERIMENTS, ids=str)
-def test_the_report_is_rebuilt_from_its_records(
-    folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.chdir(ROOT)  # the report names each record by the path it was given
-    published = (folder / "results.md").read_text()
-    flags = ["--partial"] if "**Partial tables.**" in published else []
-    flags += ["--unfinished"] if "Unfinished runs, tabulated" in published else []
-    result = CliRunner().invoke(
-        app,
-        [
-            "report",
-            "--spec",
-            str(folder / "spec.toml"),
-            "--records",
-            str(folder / "runs"),
-            "--out",
-            str(tmp_path),
-            *flags,
-        ],
-    )
-    assert result.exit_code == 0, result.output
-    rebuilt = (tmp_path / "results.md").read_text()
-    assert rebuilt == published
+def test_there_is_something_of_each_kind_to_rebuild() -> None:
+    assert rebuild.experiments() and rebuild.record_tables("failures") and rebuild.scripts()
+    assert rebuild.record_tables("retest")
 
 
-FAILURE_TABLES = sorted(
-    p.parent.relative_to(ROOT)
-    for p in (ROOT / "docs" / "results").rglob("failures.md")
-    if (p.parent / "runs").is_dir()
-)
+@pytest.mark.parametrize("folder", rebuild.experiments(), ids=str)
+def test_the_report_is_rebuilt_from_its_records(folder: Path) -> None:
+    (results,) = [r for r in rebuild.rebuild_report(folder) if r.is_text]
+    assert results.path == folder / "results.md"
+    _same(results)
 
 
-def test_some_experiment_keeps_its_failure_lists() -> None:
-    assert FAILURE_TABLES, "no folder under docs/results holds failures.md and runs/"
-
-
-def _records_table(folder: Path, command: str) -> tuple[str, str]:
-    """What ``gcurriculum <command> <folder>/runs/*`` prints (with ``--from-epoch N`` when the
-    committed ``<command>.md`` begins "Epochs N on."), and that committed table."""
-    published = (ROOT / folder / f"{command}.md").read_text()
-    runs = sorted(str(p) for p in (ROOT / folder / "runs").iterdir() if p.is_dir())
-    since = re.match(r"Epochs (\d+) on\.\n", published)
-    options = ["--from-epoch", since[1]] if since else []
-    result = CliRunner().invoke(app, [command, *runs, *options])
-    assert result.exit_code == 0, result.output
-    return result.stdout, published
-
-
-@pytest.mark.parametrize("folder", FAILURE_TABLES, ids=str)
+@pytest.mark.parametrize("folder", rebuild.record_tables("failures"), ids=str)
 def test_the_failure_table_is_rebuilt_from_its_records(folder: Path) -> None:
-    """``gcurriculum failures <folder>/runs/*`` prints ``<folder>/failures.md``."""
-    printed, published = _records_table(folder, "failures")
-    assert printed == published
+    _same(rebuild.rebuild_records_table(folder, "failures"))
 
 
-RETEST_TABLES = sorted(
-    p.parent.relative_to(ROOT)
-    for p in (ROOT / "docs" / "results").rglob("retest.md")
-    if (p.parent / "runs").is_dir()
-)
-
-
-@pytest.mark.parametrize("folder", RETEST_TABLES, ids=str)
+@pytest.mark.parametrize("folder", rebuild.record_tables("retest"), ids=str)
 def test_the_retest_table_is_rebuilt_from_its_records(folder: Path) -> None:
-    """``gcurriculum retest <folder>/runs/*`` prints ``<folder>/retest.md`` from the retests
-    the records keep (a record cannot replay: it has no policies)."""
-    printed, published = _records_table(folder, "retest")
-    assert printed == published
+    _same(rebuild.rebuild_records_table(folder, "retest"))
 
 
-SCRIPTS = sorted(
-    p.relative_to(ROOT)
-    for p in (ROOT / "docs" / "results").glob("*/*.py")
-    if p.with_suffix(".md").is_file()
-)
-
-
-@pytest.mark.parametrize("script", SCRIPTS, ids=str)
+@pytest.mark.parametrize("script", rebuild.scripts(), ids=str)
 def test_a_committed_script_prints_its_committed_table(script: Path) -> None:
-    """``docs/results/<folder>/<name>.py`` beside a ``<name>.md`` prints exactly that file."""
-    printed = subprocess.run(
-        [sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout
-    assert printed == (ROOT / script).with_suffix(".md").read_text()
+    _same(rebuild.rebuild_script(script))
+
+
+def test_a_partial_table_is_rebuilt_with_the_flags_it_was_written_with() -> None:
+    assert rebuild.report_flags("# x\n\n| a |") == []
+    partial = "**Partial tables.** Left out: gc seed 3 (no record)."
+    assert rebuild.report_flags(partial) == ["--partial"]
+    unfinished = "**Partial tables.** Unfinished runs, tabulated with the epochs they have: ..."
+    assert rebuild.report_flags(unfinished) == ["--partial", "--unfinished"]
+
+
+def test_check_names_a_table_that_differs_and_writes_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``rebuild.py --check`` on a copy of one experiment whose table was edited by hand."""
+    folder = rebuild.record_tables("failures")[0]
+    copy = tmp_path / "docs" / "results" / folder.name
+    copy.mkdir(parents=True)
+    for item in ("runs", "failures.md"):
+        source = ROOT / folder / item
+        if source.is_dir():
+            shutil.copytree(source, copy / item)
+        else:
+            (copy / item).write_text(source.read_text())
+    edited = (copy / "failures.md").read_text().replace("policies", "policies (edited)", 1)
+    (copy / "failures.md").write_text(edited)
+    monkeypatch.setattr(rebuild, "ROOT", tmp_path)
+    monkeypatch.setattr(rebuild, "RESULTS", tmp_path / "docs" / "results")
+    assert rebuild.main(["--check"]) == 1
+    out, err = capsys.readouterr()
+    assert f"differs   docs/results/{folder.name}/failures.md" in out
+    assert "1 file(s) differ from their records' rebuild" in err
+    assert (copy / "failures.md").read_text() == edited
+    assert rebuild.main([]) == 0
+    assert (copy / "failures.md").read_text() == (ROOT / folder / "failures.md").read_text()
+    assert f"rewritten docs/results/{folder.name}/failures.md" in capsys.readouterr().out
+    assert rebuild.main(["--check"]) == 0
