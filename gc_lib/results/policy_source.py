@@ -17,7 +17,7 @@ from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.run_store import RunDirError, RunStore
 from gc_lib.rl.agents import POLICY_FILE, load_policy_file
-from gc_lib.rl.policies import Policy, SB3Policy
+from gc_lib.rl.policies import Policy, SB3Policy, act
 
 
 class PolicySourceError(ValueError):
@@ -92,7 +92,7 @@ def check_fits(policy: Policy, benchmark: str, source: str) -> None:
     expected = env.action_space.shape
     env.close()
     try:
-        actions = np.asarray(policy(obs[None, :].astype(np.float32)))
+        actions = act(policy, obs[None, :].astype(np.float32))
         fits = actions.shape[1:] == expected
     except Exception:
         fits = False

@@ -3,6 +3,16 @@
 Rollouts step many environments at once and call the policy once per step on the stacked
 observations, so anything mapping an ``(n, obs_dim)`` array to an ``(n, act_dim)`` array is a
 policy: an SB3 model (`SB3Policy`), an MLflow pyfunc model's ``predict``, or `RandomPolicy`.
+
+Rollouts and replays call a policy through `act`, always on blocks of exactly `POLICY_ROWS`
+rows. A network's action for an observation can differ in its last bits with the shape of the
+batch it is computed in (XLA picks kernels by shape: up to 2e-6 between a batch of 1-64 rows and
+one of 128 for a trained [400, 300] SBX policy, ``benchmarks/batch_invariance.py``), and
+LunarLander amplifies such a difference into another episode; at one fixed shape the action
+depends on the observation alone (other rows and their order change nothing, measured there).
+So a scenario plays the same in a GA population, in an evaluation, in a one-environment replay
+or its render, whatever else runs beside it. One shape is also one compilation of a jitted
+policy.
 """
 
 from __future__ import annotations
@@ -19,6 +29,26 @@ class Policy(Protocol):
     """Maps a batch of observations to a batch of actions."""
 
     def __call__(self, observations: np.ndarray) -> np.ndarray: ...
+
+
+POLICY_ROWS = 128
+"""The one batch shape policies are called on in rollouts and replays."""
+
+
+def act(policy: Policy, observations: np.ndarray) -> np.ndarray:
+    """``policy``'s actions for ``observations``, computed in blocks of `POLICY_ROWS` rows (a
+    short block padded with copies of its first row); one action per observation."""
+    rows = len(observations)
+    if rows == 0:
+        raise ValueError("act: no observations")
+    actions = []
+    for start in range(0, rows, POLICY_ROWS):
+        block = observations[start : start + POLICY_ROWS]
+        short = POLICY_ROWS - len(block)
+        if short:
+            block = np.concatenate([block, np.repeat(block[:1], short, axis=0)])
+        actions.append(np.asarray(policy(block))[: POLICY_ROWS - short])
+    return actions[0] if len(actions) == 1 else np.concatenate(actions)
 
 
 class SB3Policy:

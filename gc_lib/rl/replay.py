@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from gc_lib.benchmarks import make_env
-from gc_lib.rl.policies import Policy
+from gc_lib.rl.policies import Policy, act
 from schemas import Genome
 
 GIF_FPS = 25
@@ -72,7 +72,8 @@ def replay_genome(
     render_to: Path | None = None,
     env_options: dict[str, Any] | None = None,
 ) -> Replay:
-    """Play ``genome`` once with ``policy`` (one observation at a time).
+    """Play ``genome`` once with ``policy`` (one observation at a time, through `act`'s
+    fixed batch shape, as rollouts call it).
 
     ``max_episode_steps`` None: the benchmark's own budget. ``env_options``: what else the
     run's environments were made with (a gymnasium environment's failure spec).
@@ -98,7 +99,7 @@ def replay_genome(
     stride = gif_stride(steps_per_second)
     frames = [_first_frame(env, genome.benchmark)] if render_to is not None else []
     while True:
-        action = np.asarray(policy(obs[None, :]))[0]
+        action = act(policy, obs[None, :])[0]
         obs, reward, terminated, truncated, info = env.step(action)
         observations.append(obs)
         actions.append(action)

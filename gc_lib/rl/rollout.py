@@ -5,11 +5,12 @@ observations of the environments still running, calls the policy ONCE on that ba
 each environment with its action; an environment whose episode ends starts the next genome of
 the queue. The GA population and the test set are both evaluated through this one loop.
 
-The batch is padded (repeating its first row) to a power of two, at most ``n_envs`` rows: a
-compiled policy (SBX's jitted JAX networks) is compiled once per batch shape, and without
-padding the tail of every rollout, where episodes end one by one, would ask for up to
-``n_envs`` shapes (measured: 11.4 s of compilation in a 15.7 s evaluation of 200 scenarios,
-0.6 s of policy calls once compiled). Padding leaves at most log2(n_envs) + 1 shapes.
+The policy sees the batch through `gc_lib.rl.policies.act`, in blocks of one fixed shape: an
+observation's action does not depend on how many environments are still running, so a genome
+plays the same here as in `gc_lib.rl.replay.replay_genome` (and one jitted shape is one
+compilation: unpadded, the tail of every rollout, where episodes end one by one, asked for up
+to ``n_envs`` shapes; measured then: 11.4 s of compilation in a 15.7 s evaluation of 200
+scenarios).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from gc_lib.benchmarks import make_env
-from gc_lib.rl.policies import Policy
+from gc_lib.rl.policies import Policy, act
 from schemas import Genome
 
 
@@ -48,16 +49,6 @@ class EpisodeResult:
 
 ProgressFn = Callable[[int, int], None]
 """Called as ``progress(done, total)`` each time an episode ends."""
-
-
-def padded_batch(observations: np.ndarray, limit: int) -> np.ndarray:
-    """``observations`` with rows appended (copies of the first) up to the next power of two,
-    at most ``limit`` (and never fewer rows than given)."""
-    rows = len(observations)
-    size = max(rows, min(limit, 1 << max(rows - 1, 0).bit_length()))
-    if size == rows:
-        return observations
-    return np.concatenate([observations, np.repeat(observations[:1], size - rows, axis=0)])
 
 
 def _ended(
@@ -142,7 +133,7 @@ class RolloutPool:
 
         active = [slot for slot in range(n) if start(slot)]
         while active:
-            actions = policy(padded_batch(obs_buf[active], n))[: len(active)]
+            actions = act(policy, obs_buf[active])
             still: list[int] = []
             for action, slot in zip(actions, active, strict=True):
                 env = self.envs[slot]

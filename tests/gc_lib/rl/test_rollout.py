@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
 
+from gc_lib.benchmarks import make_env
+from gc_lib.rl.agents import make_agent
+from gc_lib.rl.policies import POLICY_ROWS, SB3Policy, act
 from gc_lib.rl.replay import replay_genome
-from gc_lib.rl.rollout import RolloutPool, padded_batch
+from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import ScenarioSampler
+from schemas.presets import build_config
+from tests.agent_state import BACKENDS
 
 
 def test_pool_results_equal_sequential_replays(lander_heuristic) -> None:
@@ -28,6 +34,26 @@ def test_pool_results_equal_sequential_replays(lander_heuristic) -> None:
     assert pool.env_steps == sum(r.length for r in results)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_network_plays_each_scenario_in_a_pool_as_in_a_replay(backend: str) -> None:
+    """A trained-size network (the paper preset's, fresh) in a pool of 7 environments, where
+    each episode meets batches of every size as the others end, and in one-environment replays:
+    the same episodes to the last bit of the return."""
+    config = build_config("lunar-lander", "paper", overrides={"agent.backend": backend})
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=3)
+    policy = SB3Policy(model)
+    genomes = [ScenarioSampler("lunar-lander").random(np.random.default_rng(s)) for s in range(20)]
+    with RolloutPool("lunar-lander", n_envs=7) as pool:
+        results = pool.run(genomes, policy)
+    for result, genome in zip(results, genomes, strict=True):
+        single = replay_genome(genome, policy)
+        assert (result.reward, result.length, result.outcome) == (
+            single.reward,
+            single.length,
+            single.outcome,
+        )
+
+
 def test_policy_is_called_once_per_step_on_the_batch(engines_off) -> None:
     calls: list[int] = []
 
@@ -40,23 +66,47 @@ def test_policy_is_called_once_per_step_on_the_batch(engines_off) -> None:
     genomes = [sampler.random(rng) for _ in range(10)]
     pool = RolloutPool("lunar-lander", n_envs=10)
     results = pool.run(genomes, counting)
-    assert calls[0] == 10
     assert len(calls) == max(r.length for r in results)
-    # as episodes end the batch shrinks, padded to a power of two (one compile per shape)
-    assert set(calls) <= {1, 2, 4, 8, 10} and sum(calls) >= pool.env_steps
+    # as episodes end the batch shrinks; the policy always sees one shape (one compile)
+    assert set(calls) == {POLICY_ROWS}
     assert all(r.outcome == "crashed" for r in results)
 
 
-def test_batches_are_padded_to_powers_of_two_at_most_the_pool() -> None:
-    rows = np.arange(15, dtype=np.float32).reshape(5, 3)
-    padded = padded_batch(rows, limit=100)
-    assert padded.shape == (8, 3)
-    assert np.array_equal(padded[:5], rows) and np.array_equal(
-        padded[5:], np.repeat(rows[:1], 3, 0)
+def test_act_calls_the_policy_on_full_blocks_and_returns_a_row_per_observation() -> None:
+    seen: list[np.ndarray] = []
+
+    def doubling(observations: np.ndarray) -> np.ndarray:
+        seen.append(observations.copy())
+        return observations * 2
+
+    rows = np.arange(3 * (POLICY_ROWS + 5), dtype=np.float32).reshape(-1, 3)
+    np.testing.assert_array_equal(act(doubling, rows), rows * 2)
+    assert [len(block) for block in seen] == [POLICY_ROWS, POLICY_ROWS]
+    np.testing.assert_array_equal(seen[1][:5], rows[POLICY_ROWS:])
+    np.testing.assert_array_equal(
+        seen[1][5:], np.repeat(rows[POLICY_ROWS:][:1], POLICY_ROWS - 5, 0)
     )
-    assert padded_batch(rows, limit=6).shape == (6, 3)  # never above the pool
-    assert padded_batch(rows[:4], limit=100) is not None and len(padded_batch(rows[:4], 100)) == 4
-    assert len(padded_batch(rows[:1], limit=100)) == 1
+    np.testing.assert_array_equal(act(doubling, rows[:1]), rows[:1] * 2)
+    with pytest.raises(ValueError, match="no observations"):
+        act(doubling, rows[:0])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_an_observations_action_does_not_depend_on_its_batch(backend: str) -> None:
+    """The paper preset's [400, 300] network (where SBX's actions differed in their last bits
+    between batches of 1-64 rows and of 128): through `act`, bit for bit the same action for an
+    observation alone, among others, or in another order."""
+    config = build_config("lunar-lander", "paper", overrides={"agent.backend": backend})
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=0)
+    policy = SB3Policy(model)
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1, 1, size=(POLICY_ROWS + 30, 8)).astype(np.float32)
+    together = act(policy, obs)
+    for n in (1, 2, 3, 7, 16, 33, 64, 100):
+        np.testing.assert_array_equal(act(policy, obs[:n]), together[:n])
+    order = rng.permutation(len(obs))
+    np.testing.assert_array_equal(act(policy, obs[order]), together[order])
+    np.testing.assert_array_equal(act(policy, obs[POLICY_ROWS - 3 :]), together[POLICY_ROWS - 3 :])
 
 
 def test_a_pool_is_closed_when_a_rollout_raises(engines_off) -> None:
@@ -72,5 +122,5 @@ def test_a_pool_is_closed_when_a_rollout_raises(engines_off) -> None:
     pool = RolloutPool("lunar-lander", n_envs=2)
     with pytest.raises(RuntimeError, match="policy failed"), pool:
         pool.run(genomes, breaks_on_step_3)
-    assert pool.closed and calls == [2, 2, 2]
+    assert pool.closed and calls == [POLICY_ROWS] * 3
     pool.close()  # idempotent
