@@ -1,12 +1,14 @@
 """Does a policy's action for an observation depend on the batch it is computed in?
 
 `gc_lib.rl.rollout.RolloutPool` calls the policy once per step on the observations of the
-environments still running, padded to a power of two: the same observation meets batches of
-different shapes in the GA's population, in an evaluation and in a one-environment replay.
-This prints, for a policy (a fresh agent of the preset, or ``--checkpoint`` an epoch
-directory), the largest difference between an observation's action computed in a batch of
-``n`` rows and in a batch of 128, for several ``n``; and, at the fixed shape of 128, the
-largest difference when the other rows change or the rows are permuted.
+environments still running, as many as are left: were the policy called on that batch as it
+is, the same observation would meet batches of different shapes in the GA's population, in an
+evaluation and in a one-environment replay. This prints, for a policy (a fresh agent of the
+preset, or ``--checkpoint`` an epoch directory), called directly, the largest difference
+between an observation's action computed in a batch of ``n`` rows and in a batch of 128, for
+several ``n``; and, at the fixed shape of 128, the largest difference when the other rows
+change or the rows are permuted. Rollouts and replays therefore call policies through
+`gc_lib.rl.policies.act`, on blocks of exactly 128 rows.
 
     python benchmarks/batch_invariance.py --preset paper --backend sbx
     python benchmarks/batch_invariance.py --checkpoint runs/.../epochs/0056
@@ -25,12 +27,12 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks import make_env
 from gc_lib.rl.agents import load_agent, make_agent
-from gc_lib.rl.policies import SB3Policy
+from gc_lib.rl.policies import POLICY_ROWS, SB3Policy
 from gc_lib.system.threads import single_core
 from schemas.presets import build_config
 
 SIZES = (1, 2, 4, 8, 16, 32, 64, 100)
-FULL = 128
+FULL = POLICY_ROWS
 
 
 def main() -> None:
