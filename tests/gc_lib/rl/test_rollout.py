@@ -16,6 +16,17 @@ from schemas.presets import build_config
 from tests.agent_state import BACKENDS
 
 
+def _same_as_replays(results, genomes, policy) -> None:
+    """Each pool result is its genome's one-environment replay, to the last bit of the return."""
+    for result, genome in zip(results, genomes, strict=True):
+        single = replay_genome(genome, policy)
+        assert (result.reward, result.length, result.outcome) == (
+            single.reward,
+            single.length,
+            single.outcome,
+        )
+
+
 def test_pool_results_equal_sequential_replays(lander_heuristic) -> None:
     sampler = ScenarioSampler("lunar-lander")
     rng = np.random.default_rng(4)
@@ -23,14 +34,8 @@ def test_pool_results_equal_sequential_replays(lander_heuristic) -> None:
     pool = RolloutPool("lunar-lander", n_envs=3)
     results = pool.run(genomes, lander_heuristic)
     assert [r.genome for r in results] == genomes
-    for result, genome in zip(results, genomes, strict=True):
-        single = replay_genome(genome, lander_heuristic)
-        assert (result.reward, result.length, result.outcome) == (
-            single.reward,
-            single.length,
-            single.outcome,
-        )
-        assert result.failed == (single.outcome != "landed")
+    _same_as_replays(results, genomes, lander_heuristic)
+    assert [r.failed for r in results] == [r.outcome != "landed" for r in results]
     assert pool.env_steps == sum(r.length for r in results)
 
 
@@ -45,13 +50,7 @@ def test_a_network_plays_each_scenario_in_a_pool_as_in_a_replay(backend: str) ->
     genomes = [ScenarioSampler("lunar-lander").random(np.random.default_rng(s)) for s in range(20)]
     with RolloutPool("lunar-lander", n_envs=7) as pool:
         results = pool.run(genomes, policy)
-    for result, genome in zip(results, genomes, strict=True):
-        single = replay_genome(genome, policy)
-        assert (result.reward, result.length, result.outcome) == (
-            single.reward,
-            single.length,
-            single.outcome,
-        )
+    _same_as_replays(results, genomes, policy)
 
 
 def test_policy_is_called_once_per_step_on_the_batch(engines_off) -> None:
