@@ -190,8 +190,11 @@ def report(
         pairs: list[tuple[str, str]] = []
         seed_pairs: list[tuple[str, str]] = []
         note = ""
+        finished = None
         if spec_file is not None:
-            runs, title, spec, note = _spec_records(spec_file, records, partial, unfinished)
+            runs, finished, title, spec, note = _spec_records(
+                spec_file, records, partial, unfinished
+            )
             pairs, seed_pairs = spec.pairs(), spec.seed_pairs()
         else:
             runs, title = _listed_runs(run_dirs or [], labels)
@@ -211,6 +214,7 @@ def report(
         pairs=pairs,
         seed_pairs=seed_pairs,
         note=note,
+        seed_runs=finished,
     )
     if keep is not None:
         keep_records(runs, keep, curricula=curricula)
@@ -425,8 +429,9 @@ def _record_dirs(records: Path) -> list[Path]:
 
 def _spec_records(
     spec_file: Path, records: Path | None, partial: bool, unfinished: bool
-) -> tuple[list, str, CompareConfig, str]:
-    """The spec's runs from its records, checked (`gc_lib.results.records.pool_records`), the
+) -> tuple[list, list, str, CompareConfig, str]:
+    """The spec's runs to tabulate from its records, checked
+    (`gc_lib.results.records.pool_records`), the finished ones among them, the title, the
     spec, and the tables' note on what they leave out."""
     spec, pooled = _pooled_spec(spec_file, records)
     gaps = pooled.gaps(unfinished=unfinished)
@@ -436,4 +441,5 @@ def _spec_records(
         err.print(f"left out: {gap}", highlight=False)
     title = f"{spec.benchmark} · {spec.preset} preset · {spec_file.parent.name}"
     runs = pooled.tabulated(unfinished=unfinished)
-    return runs, title, spec, pooled.gaps_note(unfinished=unfinished)
+    finished = pooled.tabulated(unfinished=False)
+    return runs, finished, title, spec, pooled.gaps_note(unfinished=unfinished)

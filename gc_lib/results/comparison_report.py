@@ -69,14 +69,18 @@ def write_comparison(
     pairs: Sequence[tuple[str, str]] = (),
     seed_pairs: Sequence[tuple[str, str]] = (),
     note: str = "",
+    seed_runs: Sequence[RunSummary] | None = None,
 ) -> ComparisonFiles:
     """Tabulate ``runs`` by ``labels`` and write results.md, curves.png and tsne.png; with
     (row, reference) ``pairs`` (paired re-training) the paired table too, with ``seed_pairs``
     (rows from scratch) the seed-level one; ``note`` (what the tables are short of) under the
-    title."""
+    title. ``seed_runs``: the runs the seed-level table compares, when not all of ``runs``
+    (the finished ones, when unfinished runs are tabulated with the epochs they have: their
+    figures are not a final test's, and an early epoch is not a converged policy)."""
     rows = method_results(runs, labels)
     paired = paired_rows(runs, pairs)
-    over_seeds = seed_rows(rows, seed_pairs)
+    subset = seed_runs is not None and len(seed_runs) < len(runs)
+    over_seeds = seed_rows(method_results(seed_runs, labels) if subset else rows, seed_pairs)
     benchmark = runs[0].benchmark
     directory.mkdir(parents=True, exist_ok=True)
     curves = comparison_curves(runs, labels, directory / "curves.png", title)
@@ -92,7 +96,14 @@ def write_comparison(
     if paired_md:
         parts += ["## Paired differences\n", paired_md]
     if over_seeds_md:
-        parts += ["## Differences over seeds\n", over_seeds_md]
+        parts.append("## Differences over seeds\n")
+        if subset:
+            parts.append(
+                f"Over the finished runs only ({len(seed_runs or ())} of the {len(runs)} "
+                "tabulated): an unfinished run's figures are its epochs so far, on the "
+                "per-epoch test set.\n"
+            )
+        parts.append(over_seeds_md)
     parts += ["## Ablation\n", ablation_md]
     parts += ["## Runs\n", run_outcomes_markdown(runs)]
     parts.append("![failure rate per training step and per environment step](curves.png)\n")

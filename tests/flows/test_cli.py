@@ -378,10 +378,8 @@ def test_report_of_a_spec_names_what_its_tables_leave_out(tmp_path: Path) -> Non
     assert "tabulated with the epochs they have: base seed 0 (1 of 2 epochs)." in text
     assert "Left out: base seed 1 (no record).\n" in text
     assert "| base | 1 | 0.00 ± 0.00 | 10.00 ± 0.00 | 10.0 |" in text  # epoch 1 at 0.1
-    # over seeds against the first row: one base seed, two gc seeds alike (no spread)
-    assert "| base − gc | final | 1 / 2 | 10.00 — | 20.00 [20.00, 20.00] | no | -10.00 — | — " in (
-        text
-    )
+    # over seeds, the finished runs only: base has none, so there is no seed-level table
+    assert "## Differences over seeds" not in text
     assert sorted(p.name for p in (tmp_path / "kept").iterdir()) == [
         "base-seed0",
         "gc-seed0",

@@ -116,3 +116,30 @@ def test_compared_with_names_a_row_of_a_grid_from_scratch() -> None:
     paired = CompareConfig(benchmark="lunar-lander", methods=["gc", "base"], starts=["a"])
     assert paired.seed_pairs() == [] and paired.pairs() == [("base", "gc")]
     assert CompareConfig(benchmark="lunar-lander", methods=["gc"]).seed_pairs() == []
+
+
+def test_with_unfinished_runs_tabulated_the_seed_table_compares_the_finished_ones(
+    tmp_path: Path,
+) -> None:
+    """`report --unfinished` tabulates a run with the epochs it has; its early per-epoch
+    figure (here 90 % failures) stays out of the seed-level table, which says so."""
+    finished = [_run("gc", s, f, 250.0) for s, f in enumerate((0.01, 0.02))]
+    finished += [_run("base", s, f, 260.0) for s, f in enumerate((0.05, 0.07))]
+    early = summary("gc", 2, [record(1, test=0.9)], None, method="gc")
+    runs = [*finished, early]
+    files = write_comparison(
+        runs, ["gc", "base"], tmp_path, "t", seed_pairs=[("gc", "base")], seed_runs=finished
+    )
+    (row,) = files.over_seeds
+    assert row.final.row.seeds == 2 and row.final.row.mean == pytest.approx(0.015)
+    text = (tmp_path / "results.md").read_text()
+    assert (
+        "## Differences over seeds\n\nOver the finished runs only (4 of the 5 tabulated): an "
+        "unfinished run's figures are its epochs so far, on the per-epoch test set.\n"
+    ) in text
+    assert "| gc − base | final | 2 / 2 | 1.50 [" in text
+    assert "| gc | 3 |" in text  # the main table has the unfinished run
+    # every run finished: no such line
+    write_comparison(finished, ["gc", "base"], tmp_path / "all", "t", seed_pairs=[("gc", "base")],
+                     seed_runs=finished)  # fmt: skip
+    assert "Over the finished runs only" not in (tmp_path / "all" / "results.md").read_text()
