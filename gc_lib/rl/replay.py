@@ -83,15 +83,17 @@ def replay_genome(
     options = dict(env_options or {})
     if max_episode_steps is not None:
         options["max_episode_steps"] = max_episode_steps
-    env = make_env(
-        genome.benchmark, render_mode="rgb_array" if render_to is not None else None, **options
-    )
-    if render_to is not None and "rgb_array" not in env.metadata.get("render_modes", []):
+    env = make_env(genome.benchmark, **options)
+    if render_to is not None:
+        # asked before making it with render_mode, which gymnasium would warn about first
+        modes = list(env.metadata.get("render_modes", []))
         env.close()
-        raise RenderError(
-            f"{genome.benchmark} draws no frames (its render_modes: "
-            f"{list(env.metadata.get('render_modes', []))}), so there is no GIF to make"
-        )
+        if "rgb_array" not in modes:
+            raise RenderError(
+                f"{genome.benchmark} draws no frames (its render_modes: {modes}), "
+                "so there is no GIF to make"
+            )
+        env = make_env(genome.benchmark, render_mode="rgb_array", **options)
     obs, info = env.reset(options={"genome": genome})
     scenario = {k: v for k, v in info.items() if isinstance(v, int | float | str)}
     observations, actions, rewards = [obs], [], []

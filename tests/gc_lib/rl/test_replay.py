@@ -3,13 +3,15 @@ rendering leaves the trajectory as it is."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from gc_lib.rl.replay import gif_stride, replay_genome
+import tests.envs.gusty  # noqa: F401  (registers Gusty-v0)
+from gc_lib.rl.replay import RenderError, gif_stride, replay_genome
 from gc_lib.rl.scenarios import ScenarioSampler
 
 
@@ -58,3 +60,17 @@ def test_a_hopper_gif_draws_every_fifth_step(tmp_path: Path) -> None:
     assert frames == _frames(23, 5) == 6  # steps 0, 5, 10, 15, 20 and the last, 23
     assert set(durations) == {40}  # 5 steps of 8 ms
     assert size == (240, 240)
+
+
+def test_an_environment_without_frames_is_refused_in_one_line_without_a_warning(
+    tmp_path: Path,
+) -> None:
+    genome = ScenarioSampler("tests.envs.gusty:Gusty-v0").random(np.random.default_rng(0))
+    still = lambda obs: np.zeros((len(obs), 1), dtype=np.float32)  # noqa: E731
+    gif = tmp_path / "gusty.gif"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # gymnasium's render-mode warning would raise here
+        with pytest.raises(RenderError, match=r"^tests.envs.gusty:Gusty-v0 draws no frames "):
+            replay_genome(genome, still, render_to=gif)
+    assert not gif.exists()
+    assert replay_genome(genome, still).length > 0  # it plays; it only does not draw
