@@ -18,7 +18,7 @@ from schemas.results import (
 
 
 def evaluation(
-    failure_rate: float = 0.5, reward: float = 0.0, episodes: int = 100
+    failure_rate: float = 0.5, reward: float = 0.0, episodes: int = 100, length: float = 100.0
 ) -> EvaluationResult:
     failures = round(episodes * failure_rate)
     return EvaluationResult(
@@ -30,9 +30,9 @@ def evaluation(
         failure_rate_ci_high=1.0,
         mean_reward=reward,
         reward_stderr=0.0,
-        mean_episode_length=100.0,
+        mean_episode_length=length,
         outcomes={"crashed": failures, "landed": episodes - failures},
-        env_steps=100 * episodes,
+        env_steps=round(length * episodes),
     )
 
 

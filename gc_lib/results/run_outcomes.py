@@ -1,8 +1,9 @@
 """Per run of a comparison: whether and when it learned the task (the first epochs whose policy
 failed at most half and at most a tenth of the test scenarios) and how the episodes of its
 final and selected policies ended (landed / crashed / timeout / out of bounds on LunarLander:
-each benchmark's outcomes), the table a person reads to tell a run that hovered to the time
-limit from one that crashed."""
+each benchmark's outcomes) and how long they were on average, the table a person reads to tell
+a run that hovered to the time limit from one that crashed, or a policy that descends slowly
+from one that drops in."""
 
 from __future__ import annotations
 
@@ -38,11 +39,11 @@ def run_outcomes_markdown(runs: Sequence[RunSummary]) -> str:
         "Per run: the first epoch whose policy failed at most "
         f"{' / '.join(f'{100 * rate:.0f} %' for rate in LEARNED)} of the test scenarios, and "
         f"how the episodes of its last epoch's and its selected policy ended, on {scored} "
-        "(most frequent first).",
+        "(most frequent first), and their mean length in steps (last epoch's / selected).",
         "",
         f"| row | seed | epochs | {' | '.join(f'first epoch ≤ {100 * r:.0f} %' for r in LEARNED)} "
-        "| last epoch's policy | selected policy |",
-        "|---|---:|---:|" + "---:|" * len(LEARNED) + "---|---|",
+        "| last epoch's policy | selected policy | mean episode length |",
+        "|---|---:|---:|" + "---:|" * len(LEARNED) + "---|---|---:|",
     ]
     for run in runs:
         final, selected = final_and_selected(run)
@@ -50,6 +51,7 @@ def run_outcomes_markdown(runs: Sequence[RunSummary]) -> str:
         chosen = run.final_test.selected_epoch if run.final_test else run.selected_epoch
         lines.append(
             f"| {run.label} | {run.seed} | {len(run.epochs)} | {firsts} "
-            f"| {_outcomes(final)} | {_outcomes(selected)} (epoch {chosen}) |"
+            f"| {_outcomes(final)} | {_outcomes(selected)} (epoch {chosen}) "
+            f"| {final.mean_episode_length:.0f} / {selected.mean_episode_length:.0f} |"
         )
     return "\n".join(lines) + "\n"
