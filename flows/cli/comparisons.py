@@ -175,7 +175,10 @@ def report(
     ] = False,
     keep: Annotated[
         Path | None,
-        typer.Option(help="--spec: copy the pooled runs' records (manifest, tables) here."),
+        typer.Option(
+            help="--spec: copy the pooled runs' records (manifest, tables) here; a record "
+            "there further along than its run stays as it is."
+        ),
     ] = None,
     curricula: Annotated[bool, typer.Option(help="--keep: the curricula too.")] = False,
 ) -> None:
@@ -217,7 +220,8 @@ def report(
         seed_runs=finished,
     )
     if keep is not None:
-        keep_records(runs, keep, curricula=curricula)
+        for name in keep_records(runs, keep, curricula=curricula):
+            err.print(f"--keep: {name} left as it was: its run is behind it", highlight=False)
     out.print(files.results_md, highlight=False)
     written = [out_dir / "results.md", files.curves, *([files.tsne] if files.tsne else [])]
     out.print(f"wrote {', '.join(map(str, written))}", highlight=False)

@@ -9,7 +9,9 @@ spec's for its row, a row and seed recorded twice, or a record no row expects; a
 with no record, or one whose run has not finished, is listed (and refused unless a partial
 table is asked for); an unfinished run can be tabulated with the epochs it has, and
 `PooledRecords.gaps_note` then says in the tables which runs are left out or unfinished.
-`keep_records` copies the small files of the pooled runs into a folder of the repository.
+`keep_records` copies the small files of the pooled runs into a folder of the repository,
+where a record further along than the run it would be copied from stays as it is (the run
+was restarted on another machine and has not caught up).
 """
 
 from __future__ import annotations
@@ -159,22 +161,41 @@ def check_pooled(runs: list[RunSummary]) -> list[str]:
     return list(dict.fromkeys(r.label for r in runs))
 
 
-def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = False) -> None:
+def _progress(store: RunStore) -> tuple[int, bool]:
+    """How far a record is: its epochs, and whether its final test is done."""
+    manifest = store.read_manifest()
+    return len(manifest.epochs), manifest.final_test is not None
+
+
+def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = False) -> list[str]:
     """Copy each run's manifest, its per-epoch table (``epochs.md``), test set, which test
     scenarios each epoch's policy failed (``epochs/NNNN/test_failures.json``, a list of
     indices), its curricula's retests where `gcurriculum retest` made them, and with
     ``curricula`` its curricula (realised scenarios), into ``target/<run dir name>/``. The
     epochs kept are those of the manifest as copied (a running run may have committed another
-    epoch since it was pooled), every file of them present."""
+    epoch since it was pooled), every file of them present. A record already kept replaces
+    what is there whole, unless the kept one is further along (more epochs, or as many and
+    its final test done): a run restarted from scratch, its directory lost with a machine,
+    does not roll back the record of its first execution. Returns the names of the records
+    left as they were, each with the epochs kept and the run's."""
     paths = [
         RunStore.test_failures_path,
         RunStore.curriculum_retest_path,
         *([RunStore.curriculum_path] if curricula else []),
     ]
+    behind = []
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
-        kept.root.mkdir(parents=True, exist_ok=True)
+        if kept.manifest_path.exists() and _progress(kept) > _progress(store):
+            behind.append(
+                f"{kept.root.name} (kept: {_progress(kept)[0]} epochs, "
+                f"{run.run_dir}: {_progress(store)[0]})"
+            )
+            continue
+        if kept.root.exists():
+            shutil.rmtree(kept.root)
+        kept.root.mkdir(parents=True)
         shutil.copyfile(store.manifest_path, kept.manifest_path)
         epochs = kept.read_manifest().epochs
         if store.test_set_path.exists():
@@ -186,3 +207,4 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
                 if source.exists():
                     path(kept, record.epoch).parent.mkdir(parents=True, exist_ok=True)
                     shutil.copyfile(source, path(kept, record.epoch))
+    return behind

@@ -2,9 +2,12 @@
 # the records (runs/), their table and curves, and the failure and retest tables. Run it from
 # the repository root, with gcurriculum on PATH (the README's install):
 #   bash docs/results/lunar-lander-paper40/refresh.sh /work/exp40/runs/lunar-lander-paper40
-# While runs are unfinished the tables are partial (--partial --unfinished); once every run
-# of the spec is finished, they are the full ones. A failing step puts the folder back as it
-# was.
+# The directory's records are laid over the committed ones (runs/): a run it does not hold,
+# or holds behind its committed record (restarted from scratch on a new machine: the run
+# directories are not in the repository), keeps its committed record. While runs are
+# unfinished the tables are partial (--partial --unfinished); once every run of the spec has
+# a finished record, they are the full ones. A failing step puts the folder back as it was.
+# descent.py measures the finished runs' descent from the same directory (see its docstring).
 set -euo pipefail
 source_dir=${1:?usage: refresh.sh COMPARE_DIR (where compare --dir wrote the runs)}
 command -v gcurriculum >/dev/null || { echo "refresh.sh: gcurriculum is not on PATH" >&2; exit 2; }
@@ -20,12 +23,13 @@ restore() {
 }
 trap 'restore; rm -rf "$scratch"' ERR
 trap 'rm -rf "$scratch"' EXIT
-# the full tables if every run of the spec is finished, else the partial ones
+cp -r "$scratch/runs" "$here/runs"
+gcurriculum report --spec "$spec" --records "$source_dir" --partial --unfinished \
+  --keep "$here/runs" --out "$scratch/kept" >/dev/null
+# the full tables if every run of the spec has a finished record, else the partial ones
 partial=()
-gcurriculum report --spec "$spec" --records "$source_dir" --out "$scratch/full" >/dev/null 2>&1 \
+gcurriculum report --spec "$spec" --records "$here/runs" --out "$scratch/full" >/dev/null 2>&1 \
   || partial=(--partial --unfinished)
-gcurriculum report --spec "$spec" --records "$source_dir" "${partial[@]}" --keep "$here/runs" \
-  --out "$scratch/kept" >/dev/null
 gcurriculum report --spec "$spec" --records "$here/runs" "${partial[@]}" --out "$scratch/out" \
   >/dev/null
 mv "$scratch/out/results.md" "$scratch/out/curves.png" "$here/"

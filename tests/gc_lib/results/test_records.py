@@ -121,3 +121,23 @@ def test_a_record_kept_while_its_run_goes_on_is_whole(tmp_path: Path) -> None:
     assert [e.epoch for e in kept.read_manifest().epochs] == [1, 2]
     assert kept.read_test_failures(2) == [5]
     assert (kept.root / "epochs.md").read_text().splitlines()[-1].startswith("| 2 |")
+
+
+def test_a_kept_record_further_along_than_its_restarted_run_stays(tmp_path: Path) -> None:
+    """A run restarted from scratch (its directory lost with a machine) keeps its first
+    execution's record until it is as far along; then its own record replaces it whole."""
+    expected = _expected()
+    config = expected[("gc", 0)]
+    first = _write(tmp_path / "first", config)
+    RunStore(first).write_test_failures(config.epochs, [4])
+    kept_dir = tmp_path / "kept"
+    assert keep_records(pool_records(expected, [first]).runs, kept_dir) == []
+    again = _write(tmp_path / "again", config, config.epochs - 1)
+    behind = keep_records(pool_records(expected, [again]).in_progress, kept_dir)
+    assert behind == [f"gc-seed0 (kept: {config.epochs} epochs, {again}: {config.epochs - 1})"]
+    kept = RunStore(kept_dir / "gc-seed0")
+    assert kept.read_manifest().final_test is not None
+    assert kept.read_test_failures(config.epochs) == [4]
+    rerun = _write(tmp_path / "rerun", config)  # as far along: replaces the kept record
+    assert keep_records(pool_records(expected, [rerun]).runs, kept_dir) == []
+    assert kept.read_test_failures(config.epochs) == []  # the first execution's file is gone
