@@ -385,6 +385,17 @@ def test_report_of_a_spec_names_what_its_tables_leave_out(tmp_path: Path) -> Non
         "gc-seed0",
         "gc-seed1",
     ]
+    # gc seed 1 restarted from scratch (its directory lost): the kept, finished record stays
+    shutil.rmtree(records / "gc-seed1")
+    write_record(records, configs[2], 1)
+    code, output, text = report("--partial", "--unfinished", "--keep", str(tmp_path / "kept"))
+    assert code == 0, output
+    assert (
+        f"--keep: gc-seed1 (kept: 2 epochs, {records / 'gc-seed1'}: 1) left as it was: its run "
+        "is behind it"
+    ) in " ".join(output.split())
+    kept = RunStore(tmp_path / "kept" / "gc-seed1").read_manifest()
+    assert len(kept.epochs) == 2 and kept.final_test is not None
 
 
 def test_report_tabulates_existing_runs(trained_run) -> None:
