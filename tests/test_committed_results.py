@@ -15,20 +15,15 @@ each of those rebuilds must give back exactly the committed text:
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests.scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location(
-    "docs_results_rebuild", ROOT / "docs" / "results" / "rebuild.py"
-)
-assert _spec is not None and _spec.loader is not None
-rebuild = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(rebuild)
+rebuild = load_script(ROOT / "docs" / "results" / "rebuild.py", "docs_results_rebuild")
 
 
 def _same(rebuilt) -> None:

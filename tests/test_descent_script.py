@@ -3,19 +3,16 @@ observations: the first step a leg touches the ground and the downward speed jus
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 
 from gc_lib.rl.replay import replay_genome
 from gc_lib.rl.scenarios import ScenarioSampler
+from tests.scripts import load_script
 
 SCRIPT = Path(__file__).parents[1] / "docs/results/lunar-lander-paper40/descent.py"
-_spec = importlib.util.spec_from_file_location("descent", SCRIPT)
-assert _spec is not None and _spec.loader is not None
-descent = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(descent)
+descent = load_script(SCRIPT, "docs_results_descent")
 
 
 def test_the_speed_unit_is_gymnasiums_world_units_per_second() -> None:

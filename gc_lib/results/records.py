@@ -187,12 +187,13 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
-        if kept.manifest_path.exists() and _progress(kept) > _progress(store):
-            behind.append(
-                f"{kept.root.name} (kept: {_progress(kept)[0]} epochs, "
-                f"{run.run_dir}: {_progress(store)[0]})"
-            )
-            continue
+        if kept.manifest_path.exists():
+            kept_at, run_at = _progress(kept), _progress(store)
+            if kept_at > run_at:
+                behind.append(
+                    f"{kept.root.name} (kept: {kept_at[0]} epochs, {run.run_dir}: {run_at[0]})"
+                )
+                continue
         if kept.root.exists():
             shutil.rmtree(kept.root)
         kept.root.mkdir(parents=True)
