@@ -112,8 +112,9 @@ def _row(name: str, episodes: list[dict[str, Any]], recorded: str) -> str:
 
 
 def table(records: list[dict[str, Any]]) -> str:
-    """Per run and per row (gc, base: the runs' episodes pooled), from the measured records
-    and, for each run, the failures its committed record lists for the same epoch."""
+    """Per run and per row (its committed manifest's config name, gc or base here: the runs'
+    episodes pooled), from the measured records and, for each run, the failures its committed
+    record lists for the same epoch."""
     header = [
         "Each finished run's last-epoch policy on its 500 per-epoch test scenarios, replayed; "
         "failed: the replays' failures (the record's for that epoch in brackets, and how many "
@@ -129,14 +130,16 @@ def table(records: list[dict[str, Any]]) -> str:
     ]
     rows: dict[str, list[dict[str, Any]]] = defaultdict(list)
     lines = []
-    for record in sorted(records, key=lambda r: (r["run"].split("-seed")[0], r["run"])):
-        store = RunStore(HERE / "runs" / record["run"])
+    stores = {r["run"]: RunStore(HERE / "runs" / r["run"]) for r in records}
+    row_of = {run: store.read_manifest().config.name for run, store in stores.items()}
+    for record in sorted(records, key=lambda r: (row_of[r["run"]], r["run"])):
+        store = stores[record["run"]]
         listed = set(store.read_test_failures(record["epoch"]))
         replayed = {e["scenario"] for e in record["episodes"] if e["outcome"] != "landed"}
         recorded = f" ({len(listed)}; {len(listed ^ replayed)})"
         name = f"{record['run']}, epoch {record['epoch']}"
         lines.append(_row(name, record["episodes"], recorded))
-        rows[record["run"].split("-seed")[0]] += record["episodes"]
+        rows[row_of[record["run"]]] += record["episodes"]
     pooled = [_row(f"**{row}**, pooled", episodes, "") for row, episodes in sorted(rows.items())]
     return "\n".join(header + lines + pooled) + "\n"
 
