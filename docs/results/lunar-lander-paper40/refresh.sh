@@ -27,11 +27,11 @@ cp -r "$scratch/runs" "$here/runs"
 gcurriculum report --spec "$spec" --records "$source_dir" --partial --unfinished \
   --keep "$here/runs" --out "$scratch/kept" >/dev/null
 # the full tables if every run of the spec has a finished record, else the partial ones
-partial=()
-gcurriculum report --spec "$spec" --records "$here/runs" --out "$scratch/full" >/dev/null 2>&1 \
-  || partial=(--partial --unfinished)
-gcurriculum report --spec "$spec" --records "$here/runs" "${partial[@]}" --out "$scratch/out" \
-  >/dev/null
+if ! gcurriculum report --spec "$spec" --records "$here/runs" --out "$scratch/out" \
+  >/dev/null 2>&1; then
+  gcurriculum report --spec "$spec" --records "$here/runs" --partial --unfinished \
+    --out "$scratch/out" >/dev/null
+fi
 mv "$scratch/out/results.md" "$scratch/out/curves.png" "$here/"
 gcurriculum failures "$here"/runs/*/ --from-epoch 21 > "$here/failures.md"
 gcurriculum retest "$here"/runs/*/ --from-epoch 21 > "$here/retest.md" 2>/dev/null
