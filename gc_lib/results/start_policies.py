@@ -1,0 +1,112 @@
+"""Paired re-training against its start policies: each start's failure rate on the final test's
+held-out scenarios beside what every row made of it, and each row's paired change from its start.
+
+The start policies are evaluated outside the comparison (`gcurriculum evaluate --checkpoint
+START --episodes N --json`, one JSON line per start in a ``starts.jsonl``), as is one continued
+run's last epoch: that check evaluation must equal the run's recorded final test, which shows
+the evaluations ran on the same scenarios as the runs' final tests.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from gc_lib.results.paired import paired_difference
+from gc_lib.results.run_store import RunStore
+
+
+def start_name(start: str) -> str:
+    """A start's name: the run directory of the epoch it names (``runs/<experiment>/<run>/
+    epochs/<N>``); ValueError for a start of another shape."""
+    parts = Path(start).parts
+    if len(parts) != 5 or parts[0] != "runs" or parts[3] != "epochs":
+        raise ValueError(f"starts: {start!r} is not runs/<experiment>/<run>/epochs/<N>")
+    return parts[2]
+
+
+def start_report(
+    starts: Sequence[str], rows: Sequence[str], evaluations: Sequence[dict[str, Any]], runs: Path
+) -> str:
+    """The table for a comparison with ``starts`` (its spec's, in seed order) and ``rows``
+    (labels) whose run records are in ``runs`` (``<row>-seed<k>``), from ``evaluations``:
+    ``{"start": <name>, "result": ...}`` per start and one ``{"check": "<x>/<run>/epochs/<N>",
+    "result": ...}`` (``result`` as `gcurriculum evaluate --json` prints it). A row without a
+    run for a seed shows a dash there and leaves that start out of its differences."""
+    evaluated = {d["start"]: d["result"] for d in evaluations if "start" in d}
+    (check,) = [d for d in evaluations if "check" in d]
+    order = [start_name(s) for s in starts]
+    missing = [name for name in order if name not in evaluated]
+    if missing:
+        raise ValueError(f"starts.jsonl: no evaluation of start {missing[0]}")
+    final: dict[tuple[str, int], float] = {}
+    selected: dict[tuple[str, int], float] = {}
+    for row in rows:
+        for seed in range(len(order)):
+            directory = runs / f"{row}-seed{seed}"
+            if directory.is_dir():
+                test = RunStore(directory).read_manifest().final_test
+                if test is None:
+                    raise ValueError(f"{directory}: not finished (no final test)")
+                final[row, seed] = test.final.failure_rate
+                selected[row, seed] = test.selected.failure_rate
+    checked = RunStore(runs / Path(check["check"]).parts[1]).read_manifest().final_test
+    if checked is None:
+        raise ValueError(f"{check['check']}: its run is not finished (no final test)")
+    rate = check["result"]["failure_rate"]
+    lines = [
+        f"check: {check['check']} re-evaluated {100 * rate:.2f} %, its record "
+        f"{100 * checked.final.failure_rate:.2f} %: same scenarios "
+        f"{rate == checked.final.failure_rate}",
+        "",
+        "| seed | start | start failures (%) | "
+        + " | ".join(f"{row} final / selected" for row in rows)
+        + " |",
+        "|---:|---|---:|" + "---:|" * len(rows),
+    ]
+    for seed, name in enumerate(order):
+        cells = [
+            f"{100 * final[row, seed]:.2f} / {100 * selected[row, seed]:.2f}"
+            if (row, seed) in final
+            else "—"
+            for row in rows
+        ]
+        start = 100 * evaluated[name]["failure_rate"]
+        lines.append(f"| {seed} | {name} | {start:.2f} | " + " | ".join(cells) + " |")
+    rates = [100 * evaluated[name]["failure_rate"] for name in order]
+    lines += [
+        "",
+        f"starts: mean {sum(rates) / len(rates):.2f} %, {min(rates):.2f}-{max(rates):.2f} %",
+        "",
+        "row minus its start (percentage points): mean [95 % t-interval], fewer / more",
+    ]
+    for row in rows:
+        for kind, values in (("final", final), ("selected", selected)):
+            seeds = [s for s in range(len(order)) if (row, s) in values]
+            if not seeds:
+                continue
+            d = paired_difference(
+                [values[row, s] - evaluated[order[s]]["failure_rate"] for s in seeds]
+            )
+            interval = (
+                "—"
+                if d.ci_low is None or d.ci_high is None
+                else f"[{100 * d.ci_low:+.2f}, {100 * d.ci_high:+.2f}]"
+            )
+            lines.append(
+                f"  {row} {kind}: {100 * d.mean:+.2f} {interval}, {d.fewer} / {d.more} "
+                f"of {len(seeds)}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def folder_report(folder: Path) -> str:
+    """`start_report` of an experiment folder: its ``spec.toml`` (starts; rows: the methods,
+    then the variants' labels), ``starts.jsonl`` and ``runs/``."""
+    spec = tomllib.loads((folder / "spec.toml").read_text())
+    lines = (folder / "starts.jsonl").read_text().splitlines()
+    rows = [*spec["methods"], *[v["label"] for v in spec.get("variants", [])]]
+    return start_report(spec["starts"], rows, [json.loads(x) for x in lines], folder / "runs")
