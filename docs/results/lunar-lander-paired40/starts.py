@@ -1,14 +1,5 @@
-"""The paired40 experiment's start policies (converged 40-epoch runs) against what
-re-training made of them.
-
-Reads ``starts.jsonl`` (written by ``starts.sh``: each start policy on the 2500 scenarios of the
-final test, and one continued run re-evaluated as a check that they are the same scenarios) and
-the run records in ``runs/``; prints, per start, its failure rate and each row's final and
-selected failure rate, then each row's paired difference from the start
-(`gc_lib.results.start_policies`).
-
-    python docs/results/lunar-lander-paired40/starts.py
-"""
+"""`python docs/results/lunar-lander-paired40/starts.py`: the four converged start policies
+(starts.jsonl, from starts.sh) beside what base and gc re-training made of them (runs/)."""
 
 from pathlib import Path
 
