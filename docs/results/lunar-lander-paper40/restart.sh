@@ -12,7 +12,11 @@
 # records; a restarted run's record replaces the committed one once it is as far along
 # (`report --keep`). Logs: train-ROW-seedSEED.log. On one CPU model the runs are
 # deterministic: seed 2, restarted on 2026-12-18, repeated its committed epochs' records to
-# the last digit.
+# the last digit. Another CPU model does not: on an Intel Xeon @ 2.00GHz, base seed 2's first
+# epoch tested 40.6 % where the committed record (AMD EPYC) has 89.8 %. Such a run is a new
+# training of the row's config, not the grid's run: give it another root, e.g.
+# RUN_ROOT=runs/lunar-lander-paper40-xeon, so that compare and refresh.sh, which read
+# runs/lunar-lander-paper40, never take it for the grid's record.
 set -euo pipefail
 usage="usage: restart.sh PYTHON SEED ROW..."
 python=${1:?$usage}
@@ -21,7 +25,7 @@ shift 2
 [ $# -gt 0 ] || { echo "restart.sh: name the rows to restart (gc, base)" >&2; exit 2; }
 spec=docs/results/lunar-lander-paper40/spec.toml  # the worktree's, as its compare reads it
 for row in "$@"; do
-  run_dir=runs/lunar-lander-paper40/$row-seed$seed
+  run_dir=${RUN_ROOT:-runs/lunar-lander-paper40}/$row-seed$seed
   if [ -e "$run_dir/manifest.json" ]; then
     echo "restart.sh: $run_dir holds a run; resume it with compare" >&2
     exit 2
