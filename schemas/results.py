@@ -249,6 +249,13 @@ class RunManifest(_Record):
         "that created it, then each other version a resume ran with, in order; a run made "
         "before this field existed has none, and 'unrecorded' first once resumed.",
     )
+    hosts: list[str] = Field(
+        default_factory=list,
+        description="The machines that computed this run (`gc_lib.system.host`): the one that "
+        "created it, then each other one a resume ran on, in order; a run made before this "
+        "field existed has none, and 'unrecorded' first once resumed. Runs repeat to the last "
+        "digit on one machine and library versions only.",
+    )
     epochs: list[EpochRecord] = Field(default_factory=list)
     registered_model: str | None = Field(None, description="models:/name/version once finished.")
     final_test: FinalTest | None = Field(

@@ -135,7 +135,9 @@ def roll_back(run_dir: str | Path, epoch: int) -> RunManifest:
     store.verify_checkpoint(epoch)
     manifest = store.rollback(epoch)
     old = manifest.mlflow_run_id
-    manifest.mlflow_run_id = tracking.start_run(manifest.config, store.root, manifest.code_versions)
+    manifest.mlflow_run_id = tracking.start_run(
+        manifest.config, store.root, manifest.code_versions, manifest.hosts
+    )
     tracking.link_rollback(old, manifest.mlflow_run_id, epoch)
     store.write_manifest(manifest)
     tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)

@@ -26,6 +26,7 @@ from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import held_out_scenarios
 from gc_lib.rl.training import warm_start_checkpoint, warm_start_source
 from gc_lib.system.code_version import code_version
+from gc_lib.system.host import host_description
 from gc_lib.system.threads import single_core
 from schemas import Curriculum
 from schemas.config import RunConfig
@@ -71,17 +72,16 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
     manifest = store.read_manifest()
     if manifest.config.model_copy(update={"epochs": config.epochs}) != config:
         raise ResumeMismatch(f"{store.root} holds a run with a different configuration")
-    version = code_version()
-    new_code = manifest.code_versions[-1:] != [version]
-    if new_code:
-        manifest.code_versions = [*(manifest.code_versions or [tracking.UNRECORDED]), version]
-    if new_code or manifest.config.epochs != config.epochs:
-        manifest.config = config
+    versions = _appended(manifest.code_versions, code_version())
+    hosts = _appended(manifest.hosts, host_description())
+    provenance = (versions, hosts) != (manifest.code_versions, manifest.hosts)
+    if provenance or manifest.config.epochs != config.epochs:
+        manifest.code_versions, manifest.hosts, manifest.config = versions, hosts, config
         store.write_manifest(manifest)
     store.verify_checkpoint(manifest.last_epoch)
     tracking.reopen_run(manifest.mlflow_run_id)
-    if new_code:
-        tracking.tag_code_versions(manifest.mlflow_run_id, manifest.code_versions)
+    if provenance:
+        tracking.tag_provenance(manifest.mlflow_run_id, versions, hosts)
     tracking.log_epochs_once(manifest.mlflow_run_id, manifest.epochs, store)
     get_run_logger().info(
         "resuming %s after epoch %d/%d (MLflow run %s)",
@@ -95,6 +95,14 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
         mlflow_run_id=manifest.mlflow_run_id,
         next_epoch=manifest.last_epoch + 1,
     )
+
+
+def _appended(history: list[str], current: str) -> list[str]:
+    """A manifest's code versions or hosts once ``current`` runs it: unchanged when it is the
+    last one, else with it appended ('unrecorded' first for a run made before the field)."""
+    if history[-1:] == [current]:
+        return history
+    return [*(history or [tracking.UNRECORDED]), current]
 
 
 def _create(config: RunConfig, store: RunStore) -> RunHandle:
@@ -117,8 +125,8 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
         logger.info("warm start from %s (%s)", start, carried)
     else:
         method.initial_checkpoint(config, store.epoch_dir(0))
-    versions = [code_version()]
-    run_id = tracking.start_run(config, store.root, versions)
+    versions, hosts = [code_version()], [host_description()]
+    run_id = tracking.start_run(config, store.root, versions, hosts)
     store.write_manifest(
         RunManifest(
             config=config,
@@ -126,6 +134,7 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
             experiment_name=experiment_name(config.benchmark),
             tracking_uri=tracking.tracking_uri(),
             code_versions=versions,
+            hosts=hosts,
         )
     )
     logger.info("run directory %s, MLflow run %s", store.root, run_id)

@@ -101,13 +101,17 @@ def _experiment_id(mlflow_client: MlflowClient, benchmark: str) -> str:
 CODE_VERSION_TAG = "code_version"
 """The run's tag naming the code that wrote it: its manifest's versions, comma-separated."""
 
+HOST_TAG = "host"
+"""The run's tag naming the machines that computed it: its manifest's hosts, '; '-separated
+(one host description holds commas)."""
+
 UNRECORDED = "unrecorded"
-"""Stands for the code of a run made before manifests recorded it."""
+"""Stands for the code or machine of a run made before manifests recorded it."""
 
 
-def start_run(config: RunConfig, run_dir: Path, code_versions: list[str]) -> str:
-    """Create the MLflow run of a training, with every config field as a param and the code
-    that writes it as the tag `CODE_VERSION_TAG`."""
+def start_run(config: RunConfig, run_dir: Path, code_versions: list[str], hosts: list[str]) -> str:
+    """Create the MLflow run of a training, with every config field as a param, the code that
+    writes it as the tag `CODE_VERSION_TAG` and the machine as `HOST_TAG`."""
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, config.benchmark)
     run = mlflow_client.create_run(
@@ -121,6 +125,7 @@ def start_run(config: RunConfig, run_dir: Path, code_versions: list[str]) -> str
             "preset": config.preset,
             "run_dir": str(run_dir.resolve()),
             CODE_VERSION_TAG: _versions_tag(code_versions),
+            HOST_TAG: _hosts_tag(hosts),
         },
     )
     params = [Param(key, value) for key, value in config.flat_params().items()]
@@ -141,10 +146,16 @@ def _versions_tag(code_versions: list[str]) -> str:
     return ", ".join(code_versions) or UNRECORDED
 
 
-def tag_code_versions(run_id: str, code_versions: list[str]) -> None:
-    """Set the run's `CODE_VERSION_TAG` to every code version that has written it (a resume
-    with other code than the run's last)."""
-    client().set_tag(run_id, CODE_VERSION_TAG, _versions_tag(code_versions))
+def _hosts_tag(hosts: list[str]) -> str:
+    return "; ".join(hosts) or UNRECORDED
+
+
+def tag_provenance(run_id: str, code_versions: list[str], hosts: list[str]) -> None:
+    """Set the run's `CODE_VERSION_TAG` and `HOST_TAG` to every code version and machine that
+    has computed it (a resume with other code or on another machine than the run's last)."""
+    mlflow_client = client()
+    mlflow_client.set_tag(run_id, CODE_VERSION_TAG, _versions_tag(code_versions))
+    mlflow_client.set_tag(run_id, HOST_TAG, _hosts_tag(hosts))
 
 
 def reopen_run(run_id: str) -> None:

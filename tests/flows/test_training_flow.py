@@ -22,6 +22,7 @@ from gc_lib.rl.agents import load_agent
 from gc_lib.rl.evaluation import play
 from gc_lib.rl.policies import SB3Policy
 from gc_lib.system.code_version import code_version
+from gc_lib.system.host import host_description
 from schemas import Curriculum
 from schemas import metrics as M
 from schemas.presets import build_config
@@ -205,9 +206,13 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     assert epoch_one.ga.iterations == 0  # base trains on random scenarios, no GA
     client = MlflowClient(tracking_uri())
     assert manifest.code_versions == [code_version()]
+    assert manifest.hosts == [host_description()]
     assert client.get_run(first.mlflow_run_id).data.tags["code_version"] == code_version()
-    # as if made before manifests named their code: the resume says so, then adds its own
+    assert client.get_run(first.mlflow_run_id).data.tags["host"] == host_description()
+    # as if made before manifests named their code, and computed on another machine: the
+    # resume says so, then adds its own
     manifest.code_versions = []
+    manifest.hosts = ["Other CPU, x86_64, avx2; numpy 1.0"]
     store.write_manifest(manifest)
 
     # leftovers of an interrupted epoch 2 (a half-written curriculum) are redone, not trusted
@@ -219,8 +224,10 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     assert second.mlflow_run_id == first.mlflow_run_id
     assert second.epochs[0] == epoch_one
     assert store.read_manifest().code_versions == ["unrecorded", code_version()]
+    assert store.read_manifest().hosts == ["Other CPU, x86_64, avx2; numpy 1.0", host_description()]
     tags = client.get_run(first.mlflow_run_id).data.tags
     assert tags["code_version"] == f"unrecorded, {code_version()}"
+    assert tags["host"] == f"Other CPU, x86_64, avx2; numpy 1.0; {host_description()}"
     assert [s for s, _ in _history(client, first.mlflow_run_id, M.FAILURE_RATE)] == [1, 2]
     assert client.get_run(first.mlflow_run_id).info.status == "FINISHED"
     json.loads(store.curriculum_path(2).read_text())  # rewritten whole

@@ -31,7 +31,7 @@ def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
         last.bias.fill_(math.atanh(np.clip(action, -0.999, 0.999)))
     directory = RunStore(run_dir).epoch_dir(0)
     save_checkpoint(model, directory, with_buffer=False)
-    run_id = tracking.start_run(config, run_dir, ["test"])
+    run_id = tracking.start_run(config, run_dir, ["test"], ["test host"])
     obs = np.zeros((2, 11), dtype=np.float32)
     uri = registry.log_policy_model(run_id, directory / "policy.zip", config, obs, epoch=0)
     return run_id, uri.rsplit("/", 1)[1]
