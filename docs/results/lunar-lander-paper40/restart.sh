@@ -13,10 +13,12 @@
 # (`report --keep`). Logs: train-ROW-seedSEED.log. On one CPU model the runs are
 # deterministic: seed 2, restarted on 2026-12-18, repeated its committed epochs' records to
 # the last digit. Another CPU model does not: on an Intel Xeon @ 2.00GHz, base seed 2's first
-# epoch tested 40.6 % where the committed record (AMD EPYC) has 89.8 %. Such a run is a new
-# training of the row's config, not the grid's run: give it another root, e.g.
-# RUN_ROOT=runs/lunar-lander-paper40-xeon, so that compare and refresh.sh, which read
-# runs/lunar-lander-paper40, never take it for the grid's record.
+# epoch tested 40.6 % where the committed record has 89.8 %, and so did it on an AMD EPYC
+# (family 26, model 2, AVX-512) on 2026-12-20, as did base seed 3 on both (98.8 %, record
+# 84.2 %); which machine trained the grid its records do not say (they predate manifests'
+# `hosts`). Such a run is a new training of the row's config, not the grid's run: give it
+# another root, e.g. RUN_ROOT=runs/lunar-lander-paper40-rerun, so that compare and
+# refresh.sh, which read runs/lunar-lander-paper40, never take it for the grid's record.
 set -euo pipefail
 usage="usage: restart.sh PYTHON SEED ROW..."
 python=${1:?$usage}
