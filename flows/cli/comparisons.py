@@ -267,6 +267,39 @@ def progress(
     out.print(text, end="", highlight=False, markup=False, soft_wrap=True)
 
 
+@app.command()
+def repeats(
+    run_dirs: Annotated[
+        list[Path], typer.Argument(help="Run directories (or records) to check, e.g. restarts.")
+    ],
+    records: Annotated[
+        Path,
+        typer.Option(help="The folder of kept records, one per run, named as the run's folder."),
+    ],
+) -> None:
+    """Whether each run repeats its kept record (records/<run dir name>): the same config and,
+    epoch by epoch, the same outcomes to the last digit (timings aside), and the same final
+    test where both have one. A run restarted on another CPU model is a new training of the
+    config: this names where it first departs. Exit code 1 if any run departs."""
+    from gc_lib.results.run_repetition import repetition, repetition_text
+    from gc_lib.results.run_store import RunDirError, RunStore
+
+    try:
+        pairs = []
+        for directory in run_dirs:
+            kept = records / directory.name
+            if not (kept / "manifest.json").exists():
+                raise UsageError(f"records: no record of {directory.name} in {records}")
+            pairs.append((RunStore(kept).read_manifest(), RunStore(directory).read_manifest()))
+    except (RunDirError, UsageError) as error:
+        raise fail(str(error)) from None
+    results = [repetition(record, run) for record, run in pairs]
+    for directory, result in zip(run_dirs, results, strict=True):
+        out.print(repetition_text(str(directory), result), highlight=False, soft_wrap=True)
+    if not all(r.repeats for r in results):
+        raise typer.Exit(code=1)
+
+
 FromEpoch = Annotated[
     int,
     typer.Option(

@@ -1,0 +1,81 @@
+"""Whether a run repeats a kept record: the same config, and every epoch the two share giving
+the same outcomes to the last digit (the training's episodes, failures and rewards, the GA's
+statistics, the test and validation evaluations; timings aside), and the same final test
+where both have one. A run restarted from scratch on the CPU model and library versions that
+made the record repeats it; on another CPU model it is a new training of the same config, and
+this says where it first departs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from schemas.results import RunManifest
+
+
+def _outcomes(value: Any, path: str = "") -> dict[str, Any]:
+    """``value`` (a model dump) flattened to dotted paths, timings (``*seconds``) left out."""
+    if isinstance(value, dict):
+        flat: dict[str, Any] = {}
+        for key, item in value.items():
+            if not key.endswith("seconds"):
+                flat.update(_outcomes(item, f"{path}.{key}" if path else key))
+        return flat
+    return {path: value}
+
+
+def _first_difference(mine: Any, theirs: Any) -> tuple[str, Any, Any] | None:
+    """The first dotted path (in ``mine``'s order) whose value differs, with both values."""
+    a, b = _outcomes(mine), _outcomes(theirs)
+    for key in [*a, *[k for k in b if k not in a]]:
+        if a.get(key) != b.get(key):
+            return key, a.get(key), b.get(key)
+    return None
+
+
+@dataclass(frozen=True)
+class Repetition:
+    """How far a run repeats a record: the epochs compared (both have them), the first
+    difference (``"epoch 3: evaluation.failure_rate 0.406, record 0.898"``; None: none), and
+    whether the final tests were compared (both have one)."""
+
+    epochs_compared: int
+    first_difference: str | None
+    final_test_compared: bool
+
+    @property
+    def repeats(self) -> bool:
+        return self.first_difference is None
+
+
+def repetition(record: RunManifest, run: RunManifest) -> Repetition:
+    """Compare ``run`` with ``record``: the config first, then epoch by epoch, then the final
+    test; the first difference found ends the comparison."""
+    shared = min(len(record.epochs), len(run.epochs))
+    final = record.final_test is not None and run.final_test is not None
+    found = _first_difference(run.config.model_dump(), record.config.model_dump())
+    if found is not None:
+        key, mine, theirs = found
+        return Repetition(0, f"config: {key} {mine!r}, record {theirs!r}", False)
+    for mine, theirs in zip(run.epochs[:shared], record.epochs[:shared], strict=True):
+        found = _first_difference(mine.model_dump(), theirs.model_dump())
+        if found is not None:
+            key, a, b = found
+            return Repetition(mine.epoch, f"epoch {mine.epoch}: {key} {a!r}, record {b!r}", False)
+    if final:
+        assert record.final_test is not None and run.final_test is not None
+        found = _first_difference(run.final_test.model_dump(), record.final_test.model_dump())
+        if found is not None:
+            key, a, b = found
+            return Repetition(shared, f"final test: {key} {a!r}, record {b!r}", True)
+    return Repetition(shared, None, final)
+
+
+def repetition_text(name: str, result: Repetition) -> str:
+    """One line saying whether run ``name`` repeats its record, and how far it was compared."""
+    if result.repeats and result.epochs_compared == 0:
+        return f"{name}: the record's config; no epoch in both yet"
+    if result.repeats:
+        final = ", and its final test" if result.final_test_compared else ""
+        return f"{name}: repeats the record (epochs 1-{result.epochs_compared}{final})"
+    return f"{name}: departs from the record at {result.first_difference}"
