@@ -77,5 +77,7 @@ def repetition_text(name: str, result: Repetition) -> str:
         return f"{name}: the record's config; no epoch in both yet"
     if result.repeats:
         final = ", and its final test" if result.final_test_compared else ""
-        return f"{name}: repeats the record (epochs 1-{result.epochs_compared}{final})"
+        n = result.epochs_compared
+        epochs = "epoch 1" if n == 1 else f"epochs 1-{n}"
+        return f"{name}: repeats the record ({epochs}{final})"
     return f"{name}: departs from the record at {result.first_difference}"

@@ -50,6 +50,8 @@ def test_a_restart_still_running_is_compared_on_the_epochs_it_has() -> None:
     result = repetition(RECORD, run)
     assert (result.repeats, result.epochs_compared, result.final_test_compared) == (True, 3, False)
     assert repetition_text("r", result) == "r: repeats the record (epochs 1-3)"
+    one = RECORD.model_copy(update={"epochs": RECORD.epochs[:1], "final_test": None})
+    assert repetition_text("r", repetition(RECORD, one)) == "r: repeats the record (epoch 1)"
     none = RECORD.model_copy(update={"epochs": [], "final_test": None})
     assert repetition_text("r", repetition(RECORD, none)) == (
         "r: the record's config; no epoch in both yet"
