@@ -15,8 +15,13 @@
 # the last digit. Another CPU model does not: on an Intel Xeon @ 2.00GHz, base seed 2's first
 # epoch tested 40.6 % where the committed record has 89.8 %, and so did it on an AMD EPYC
 # (family 26, model 2, AVX-512) on 2026-12-20, as did base seed 3 on both (98.8 %, record
-# 84.2 %); which machine trained the grid its records do not say (they predate manifests'
-# `hosts`). Such a run is a new training of the row's config, not the grid's run: give it
+# 84.2 %). On an AMD EPYC (family 25, model 1, AVX2, no AVX-512), on 2026-12-21, base seeds
+# 2 and 3 repeated their records, all 40 epochs and the final test: the grid was most likely
+# trained on that model (its records predate manifests' `hosts`). Whether a restart repeats
+# its record, from main's checkout (exit 1 naming the first field that departs if not):
+#   gcurriculum repeats ../exp40/runs/lunar-lander-paper40/base-seed2 \
+#     --records docs/results/lunar-lander-paper40/runs
+# A run that departs is a new training of the row's config, not the grid's run: give it
 # another root, e.g. RUN_ROOT=runs/lunar-lander-paper40-rerun, so that compare and
 # refresh.sh, which read runs/lunar-lander-paper40, never take it for the grid's record.
 set -euo pipefail
