@@ -1,4 +1,4 @@
-"""`python docs/results/lunar-lander-paired40/starts.py`: the two converged start policies
+"""`python docs/results/lunar-lander-paired40/starts.py`: the converged start policies
 (starts.jsonl, from starts.sh) beside what base and gc re-training made of them (runs/)."""
 
 from pathlib import Path
