@@ -1,8 +1,8 @@
 """``gcurriculum``: the command line, one module per command group.
 
 - `training`: ``train``, ``resume``; `policy`: ``evaluate``, ``replay``;
-- `comparisons`: ``compare``, ``report``; `configs`: ``show-config``, ``config-reference``,
-  ``methods``; `serving`: ``serve``;
+- `comparisons`: ``compare``, ``report``, ``progress``, ``repeats``, ``failures``, ``retest``;
+  `configs`: ``show-config``, ``config-reference``, ``methods``; `serving`: ``serve``;
 - `retrain`: ``retrain``, ``promote``, ``rollback``, ``archive ...``; `stack`: ``stack ...``.
 
 Commands only parse and print: what a value may be and what a run does live in ``schemas``

@@ -1,4 +1,5 @@
-"""``compare`` and ``report``: methods × seeds trained and tabulated, or finished runs tabulated."""
+"""``compare`` and ``report``: methods × seeds trained and tabulated, or finished runs tabulated;
+``progress``, ``repeats``, ``failures`` and ``retest`` on their records."""
 
 from __future__ import annotations
 
