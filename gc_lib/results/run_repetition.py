@@ -53,21 +53,21 @@ def repetition(record: RunManifest, run: RunManifest) -> Repetition:
     test; the first difference found ends the comparison."""
     shared = min(len(record.epochs), len(run.epochs))
     final = record.final_test is not None and run.final_test is not None
-    found = _first_difference(run.config.model_dump(), record.config.model_dump())
-    if found is not None:
-        key, mine, theirs = found
-        return Repetition(0, f"config: {key} {mine!r}, record {theirs!r}", False)
-    for mine, theirs in zip(run.epochs[:shared], record.epochs[:shared], strict=True):
+    # (what is compared, run's, record's, epochs compared once it departs there, final compared)
+    stages: list[tuple[str, Any, Any, int, bool]] = [
+        ("config", run.config, record.config, 0, False)
+    ]
+    stages += [
+        (f"epoch {mine.epoch}", mine, theirs, mine.epoch, False)
+        for mine, theirs in zip(run.epochs[:shared], record.epochs[:shared], strict=True)
+    ]
+    if final:
+        stages.append(("final test", run.final_test, record.final_test, shared, True))
+    for where, mine, theirs, epochs, final_compared in stages:
         found = _first_difference(mine.model_dump(), theirs.model_dump())
         if found is not None:
             key, a, b = found
-            return Repetition(mine.epoch, f"epoch {mine.epoch}: {key} {a!r}, record {b!r}", False)
-    if final:
-        assert record.final_test is not None and run.final_test is not None
-        found = _first_difference(run.final_test.model_dump(), record.final_test.model_dump())
-        if found is not None:
-            key, a, b = found
-            return Repetition(shared, f"final test: {key} {a!r}, record {b!r}", True)
+            return Repetition(epochs, f"{where}: {key} {a!r}, record {b!r}", final_compared)
     return Repetition(shared, None, final)
 
 
