@@ -80,14 +80,14 @@ def run_configs(
     if outside:
         raise ConfigError(
             f"only_seeds: seed {outside[0]} is not in the comparison "
-            f"(its seeds are 0..{all_seeds[-1]})"
+            f"(its seeds are {_seed_span(all_seeds)})"
         )
     configs = []
     for seed in all_seeds:
         if only_seeds is not None and seed not in only_seeds:
             continue
         for row in rows:
-            if seed >= compare.seeds_of(row):
+            if seed not in compare.seeds_of(row):
                 continue
             overrides = {**compare.overrides, **row.overrides}
             if row.label != row.method:
@@ -106,6 +106,13 @@ def run_configs(
                 raise ConfigError(f"{row.label}: {error}") from None
             configs.append(config)
     return configs
+
+
+def _seed_span(seeds: list[int]) -> str:
+    """``0..5`` for consecutive seeds from 0, else the list: ``0, 2, 3``."""
+    if seeds == list(range(len(seeds))):
+        return f"0..{seeds[-1]}"
+    return ", ".join(map(str, seeds))
 
 
 def run_dir_of(directory: str | Path, config: RunConfig) -> Path:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 from schemas.benchmark import CONTROLLER_BENCHMARKS, EPISODE_BUDGETS, BenchmarkId, is_builtin
 
@@ -318,7 +318,25 @@ class Variant(_Strict):
         pattern=LABEL_PATTERN, description="Row name; also names its runs' directories."
     )
     method: MethodId = Field(description="Training method.")
-    seeds: int | None = Field(None, ge=1, description="Seeds 0..seeds-1; None: the comparison's.")
+    seeds: Annotated[int, Field(ge=1)] | list[Annotated[int, Field(ge=0)]] | None = Field(
+        None,
+        description="Seeds 0..seeds-1, or the seeds listed (with starts: the starts this row "
+        "continues, e.g. [2, 3, 4] when the other starts' run directories are gone); None: the "
+        "comparison's.",
+    )
+
+    @field_validator("seeds")
+    @classmethod
+    def _seed_list(cls, seeds: int | list[int] | None) -> int | list[int] | None:
+        if not isinstance(seeds, list):
+            return seeds
+        if not seeds:
+            raise ValueError("seeds: an empty list (give at least one seed)")
+        repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+        if repeated:
+            raise ValueError(f"seeds: seed {repeated[0]} listed twice")
+        return sorted(seeds)
+
     overrides: dict[str, Any] = Field(
         default_factory=dict,
         description="Dotted config overrides of this row, applied after the comparison's.",
@@ -381,12 +399,18 @@ class CompareConfig(_Strict):
         if len(set(labels)) != len(labels):
             raise ValueError(f"row labels must be distinct, got {labels}")
         if self.starts:
-            too_many = [r.label for r in self.rows() if self.seeds_of(r) > len(self.starts)]
-            if too_many:
-                raise ValueError(
-                    f"starts: {len(self.starts)} start policies, but {too_many[0]} asks for "
-                    f"{self.seeds_of(self.rows()[labels.index(too_many[0])])} seeds"
-                )
+            for row in self.rows():
+                beyond = [s for s in self.seeds_of(row) if s >= len(self.starts)]
+                if beyond and isinstance(row.seeds, list):
+                    raise ValueError(
+                        f"starts: {len(self.starts)} start policies (0..{len(self.starts) - 1}), "
+                        f"but {row.label} lists seed {beyond[0]}"
+                    )
+                if beyond:
+                    raise ValueError(
+                        f"starts: {len(self.starts)} start policies, but {row.label} asks for "
+                        f"{len(self.seeds_of(row))} seeds"
+                    )
             if "init_from" in self.overrides or any(
                 "init_from" in r.overrides for r in self.rows()
             ):
@@ -446,12 +470,15 @@ class CompareConfig(_Strict):
     def labels(self) -> list[str]:
         return [row.label for row in self.rows()]
 
-    def seeds_of(self, row: Variant) -> int:
-        return row.seeds or self.seeds
+    def seeds_of(self, row: Variant) -> list[int]:
+        """The seeds ``row`` trains (with starts: the starts it continues), ascending."""
+        if isinstance(row.seeds, list):
+            return row.seeds
+        return list(range(row.seeds or self.seeds))
 
-    def grid_seeds(self) -> range:
-        """Every seed some row trains: 0 up to the largest row's count."""
-        return range(max(self.seeds_of(row) for row in self.rows()))
+    def grid_seeds(self) -> list[int]:
+        """Every seed some row trains, ascending."""
+        return sorted({seed for row in self.rows() for seed in self.seeds_of(row)})
 
 
 class RunConfig(_Strict):

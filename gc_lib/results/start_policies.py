@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import json
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from gc_lib.results.paired import paired_difference
 from gc_lib.results.run_store import RunStore
+from schemas.config import CompareConfig
 
 
 def start_name(start: str) -> str:
@@ -29,13 +30,19 @@ def start_name(start: str) -> str:
 
 
 def start_report(
-    starts: Sequence[str], rows: Sequence[str], evaluations: Sequence[dict[str, Any]], runs: Path
+    starts: Sequence[str],
+    rows: Sequence[str],
+    evaluations: Sequence[dict[str, Any]],
+    runs: Path,
+    row_seeds: Mapping[str, Sequence[int]] | None = None,
 ) -> str:
     """The table for a comparison with ``starts`` (its spec's, in seed order) and ``rows``
     (labels) whose run records are in ``runs`` (``<row>-seed<k>``), from ``evaluations``:
     ``{"start": <name>, "result": ...}`` per start and one ``{"check": "<x>/<run>/epochs/<N>",
     "result": ...}`` (``result`` as `gcurriculum evaluate --json` prints it). A row without a
-    run for a seed shows a dash there and leaves that start out of its differences."""
+    run for a seed shows a dash there and leaves that start out of its differences; one whose
+    ``row_seeds`` (the seeds the spec gives it; None: every start) leave a start out shows
+    ``not run`` there, whatever run directory there is."""
     evaluated = {d["start"]: d["result"] for d in evaluations if "start" in d}
     (check,) = [d for d in evaluations if "check" in d]
     order = [start_name(s) for s in starts]
@@ -47,7 +54,7 @@ def start_report(
     for row in rows:
         for seed in range(len(order)):
             directory = runs / f"{row}-seed{seed}"
-            if directory.is_dir():
+            if (row_seeds is None or seed in row_seeds[row]) and directory.is_dir():
                 test = RunStore(directory).read_manifest().final_test
                 if test is None:
                     raise ValueError(f"{directory}: not finished (no final test)")
@@ -71,6 +78,8 @@ def start_report(
         cells = [
             f"{100 * final[row, seed]:.2f} / {100 * selected[row, seed]:.2f}"
             if (row, seed) in final
+            else "not run"
+            if row_seeds is not None and seed not in row_seeds[row]
             else "—"
             for row in rows
         ]
@@ -105,8 +114,10 @@ def start_report(
 
 def folder_report(folder: Path) -> str:
     """`start_report` of an experiment folder: its ``spec.toml`` (starts; rows: the methods,
-    then the variants' labels), ``starts.jsonl`` and ``runs/``."""
-    spec = tomllib.loads((folder / "spec.toml").read_text())
+    then the variants' labels, each with its seeds), ``starts.jsonl`` and ``runs/``."""
+    spec = CompareConfig.model_validate(tomllib.loads((folder / "spec.toml").read_text()))
     lines = (folder / "starts.jsonl").read_text().splitlines()
-    rows = [*spec["methods"], *[v["label"] for v in spec.get("variants", [])]]
-    return start_report(spec["starts"], rows, [json.loads(x) for x in lines], folder / "runs")
+    seeds = {row.label: spec.seeds_of(row) for row in spec.rows()}
+    return start_report(
+        spec.starts, spec.labels(), [json.loads(x) for x in lines], folder / "runs", seeds
+    )

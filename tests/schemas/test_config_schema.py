@@ -141,3 +141,41 @@ def test_comparison_rows_from_methods_and_variants() -> None:
     )
     with pytest.raises(ConfigError, match=r"^x: ga.mutation_prob: Input should be less than"):
         run_configs(bad)
+
+
+def test_a_row_listing_its_seeds_continues_only_those_starts() -> None:
+    spec = CompareConfig(
+        benchmark="lunar-lander",
+        methods=["base"],
+        variants=[Variant(label="gc-x", method="gc", seeds=[3, 1])],
+        seeds=2,
+        preset="smoke",
+        starts=["runs/a", "runs/b", "runs/c", "runs/d"],
+    )
+    assert spec.variants[0].seeds == [1, 3]  # kept ascending
+    assert spec.grid_seeds() == [0, 1, 3]
+    runs = [(c.name, c.seed, c.init_from) for c in run_configs(spec)]
+    assert runs == [
+        ("base", 0, "runs/a"),
+        ("base", 1, "runs/b"),
+        ("gc-x", 1, "runs/b"),
+        ("gc-x", 3, "runs/d"),
+    ]
+    assert [(c.name, c.seed) for c in run_configs(spec, {3})] == [("gc-x", 3)]
+    with pytest.raises(
+        ConfigError, match=r"seed 2 is not in the comparison \(its seeds are 0, 1, 3\)"
+    ):
+        run_configs(spec, {2})
+    beyond = spec.model_dump()
+    beyond["variants"][0]["seeds"] = [1, 4]
+    with pytest.raises(
+        ValidationError, match=r"starts: 4 start policies \(0..3\), but gc-x lists seed 4"
+    ):
+        CompareConfig.model_validate(beyond)
+    for seeds, message in (
+        ([], "an empty list"),
+        ([2, 0, 2], "seed 2 listed twice"),
+        ([-1], "greater than or equal to 0"),
+    ):
+        with pytest.raises(ValidationError, match=message):
+            Variant(label="gc-x", method="gc", seeds=seeds)

@@ -32,7 +32,7 @@ def _files(directory: Path) -> ComparisonFiles:
 
 
 def test_a_variant_with_more_seeds_widens_the_logged_grid(mlflow_store: Path) -> None:
-    assert SPEC.grid_seeds() == range(3)
+    assert SPEC.grid_seeds() == [0, 1, 2]
     client = MlflowClient(tracking_uri())
     whole = client.get_run(log_comparison(SPEC, _files(mlflow_store)))
     assert (whole.data.params["seeds"], whole.data.params["trained_seeds"]) == ("1", "0,1,2")

@@ -57,6 +57,16 @@ def test_a_row_without_runs_shows_dashes_and_no_differences() -> None:
     assert "  nothing final:" not in report
 
 
+def test_a_start_the_spec_leaves_out_of_a_row_says_not_run() -> None:
+    rates = _evaluations({"a-seed0": 0.05, "b-seed0": 0.02}, 0.0216)
+    seeds = {"base": [0, 1], "gc": [1], "later": [0, 1]}
+    report = start_report(STARTS, ["base", "gc", "later"], rates, RUNS, seeds).splitlines()
+    assert "| 0 | a-seed0 | 5.00 | 2.16 / 2.16 | not run | — |" in report
+    assert "| 1 | b-seed0 | 2.00 | 1.84 / 1.84 | 3.16 / 3.16 | — |" in report
+    # gc's start-0 record is there but outside its seeds: neither tabulated nor differenced
+    assert any(x.startswith("  gc final: +1.16 —, 0 / 1 of 1") for x in report)
+
+
 def test_a_start_without_an_evaluation_is_refused() -> None:
     with pytest.raises(ValueError, match=r"starts\.jsonl: no evaluation of start b-seed0"):
         start_report(STARTS, ["base"], _evaluations({"a-seed0": 0.05}, 0.0216), RUNS)
