@@ -312,7 +312,7 @@ class AdversaryConfig(_Strict):
 
 
 class Variant(_Strict):
-    """One row of a comparison: a method with its own overrides (and seed count)."""
+    """One row of a comparison: a method with its own overrides (and seed count or list)."""
 
     label: str = Field(
         pattern=LABEL_PATTERN, description="Row name; also names its runs' directories."
@@ -323,6 +323,10 @@ class Variant(_Strict):
         description="Seeds 0..seeds-1, or the seeds listed (with starts: the starts this row "
         "continues, e.g. [2, 3, 4] when the other starts' run directories are gone); None: the "
         "comparison's.",
+    )
+    overrides: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Dotted config overrides of this row, applied after the comparison's.",
     )
 
     @field_validator("seeds")
@@ -336,11 +340,6 @@ class Variant(_Strict):
         if repeated:
             raise ValueError(f"seeds: seed {repeated[0]} listed twice")
         return sorted(seeds)
-
-    overrides: dict[str, Any] = Field(
-        default_factory=dict,
-        description="Dotted config overrides of this row, applied after the comparison's.",
-    )
 
 
 class CompareConfig(_Strict):
