@@ -49,12 +49,13 @@ def start_report(
     missing = [name for name in order if name not in evaluated]
     if missing:
         raise ValueError(f"starts.jsonl: no evaluation of start {missing[0]}")
+    planned = {row: range(len(order)) if row_seeds is None else row_seeds[row] for row in rows}
     final: dict[tuple[str, int], float] = {}
     selected: dict[tuple[str, int], float] = {}
     for row in rows:
-        for seed in range(len(order)):
+        for seed in planned[row]:
             directory = runs / f"{row}-seed{seed}"
-            if (row_seeds is None or seed in row_seeds[row]) and directory.is_dir():
+            if directory.is_dir():
                 test = RunStore(directory).read_manifest().final_test
                 if test is None:
                     raise ValueError(f"{directory}: not finished (no final test)")
@@ -78,9 +79,9 @@ def start_report(
         cells = [
             f"{100 * final[row, seed]:.2f} / {100 * selected[row, seed]:.2f}"
             if (row, seed) in final
-            else "not run"
-            if row_seeds is not None and seed not in row_seeds[row]
             else "—"
+            if seed in planned[row]
+            else "not run"
             for row in rows
         ]
         start = 100 * evaluated[name]["failure_rate"]
