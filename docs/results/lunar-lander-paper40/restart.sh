@@ -24,6 +24,9 @@
 # A run that departs is a new training of the row's config, not the grid's run: give it
 # another root, e.g. RUN_ROOT=runs/lunar-lander-paper40-rerun, so that compare and
 # refresh.sh, which read runs/lunar-lander-paper40, never take it for the grid's record.
+# Under another root a seed may be beyond the grid's (new trainings of a row's config, e.g.
+# more start policies for ../lunar-lander-paired40): its config is the one compare would make
+# for that seed of a grid with more seeds.
 set -euo pipefail
 usage="usage: restart.sh PYTHON SEED ROW..."
 python=${1:?$usage}
@@ -37,7 +40,7 @@ for row in "$@"; do
     echo "restart.sh: $run_dir holds a run; resume it with compare" >&2
     exit 2
   fi
-  args=$("$python" - "$spec" "$row" "$seed" <<'EOF'
+  args=$("$python" - "$spec" "$row" "$seed" "${RUN_ROOT:-}" <<'EOF'
 import json
 import sys
 import tomllib
@@ -48,8 +51,10 @@ from flows.compare import run_configs
 from gc_lib.methods.registry import configure
 from schemas.config import CompareConfig
 
-spec_file, row, seed = sys.argv[1], sys.argv[2], int(sys.argv[3])
+spec_file, row, seed, root = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 spec = tomllib.loads(Path(spec_file).read_text())
+if root not in ("", "runs/lunar-lander-paper40"):
+    spec["seeds"] = max(spec["seeds"], seed + 1)  # a new training may take a seed beyond them
 grid = run_configs(CompareConfig.model_validate(spec))
 expected = [c for c in grid if (c.name, c.seed) == (row, seed)]
 if not expected:
