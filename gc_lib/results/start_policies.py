@@ -42,10 +42,18 @@ def start_report(
     "result": ...}`` (``result`` as `gcurriculum evaluate --json` prints it). A row without a
     run for a seed shows a dash there and leaves that start out of its differences; one whose
     ``row_seeds`` (the seeds the spec gives it; None: every start) leave a start out shows
-    ``not run`` there, whatever run directory there is."""
+    ``not run`` there, whatever run directory there is. Two starts of one name (run
+    directories of one name in two experiments) are refused: their lines could not be told
+    apart."""
     evaluated = {d["start"]: d["result"] for d in evaluations if "start" in d}
     (check,) = [d for d in evaluations if "check" in d]
     order = [start_name(s) for s in starts]
+    for seed, name in enumerate(order):
+        if name in order[:seed]:
+            raise ValueError(
+                f"starts: {starts[order.index(name)]!r} and {starts[seed]!r} are both named "
+                f"{name!r}: starts.jsonl could not tell them apart (rename one's run directory)"
+            )
     missing = [name for name in order if name not in evaluated]
     if missing:
         raise ValueError(f"starts.jsonl: no evaluation of start {missing[0]}")

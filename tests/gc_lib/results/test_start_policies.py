@@ -27,6 +27,13 @@ def test_a_start_is_named_after_its_run_directory() -> None:
         start_name("gc-seed2/epochs/0040")
 
 
+def test_two_starts_of_one_name_are_refused() -> None:
+    starts = [STARTS[0], "runs/demo-rerun/a-seed0/epochs/0010"]
+    evaluations = _evaluations({"a-seed0": 0.05}, 0.0216)
+    with pytest.raises(ValueError, match=r"'runs/demo/a-seed0/epochs/0010' and 'runs/demo-rerun/a"):
+        start_report(starts, ["base"], evaluations, RUNS)
+
+
 def test_each_row_is_tabulated_against_its_start() -> None:
     # committed: base seed 0 final 2.16 %, seed 1 1.84 %; gc seed 0 1.32 %, seed 1 3.16 %
     report = start_report(
