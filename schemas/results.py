@@ -414,7 +414,12 @@ class SeedDifference(_Record):
     )
     ci_high: float | None
     welch_p: float | None = Field(None, ge=0, le=1, description="Welch's t-test, two-sided.")
-    mann_whitney_p: float = Field(ge=0, le=1, description="Mann-Whitney U, two-sided (exact).")
+    mann_whitney_p: float = Field(
+        ge=0,
+        le=1,
+        description="Mann-Whitney U, two-sided; exact (ties included) up to 200 000 splits "
+        "of the pooled seeds (10 a row).",
+    )
     ratio: float | None = Field(description="Row's mean over the reference's (None: that is 0).")
 
 

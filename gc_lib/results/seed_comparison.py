@@ -6,9 +6,10 @@ Runs of different rows trained from scratch are independent samples (seed ``k`` 
 shares a number, not a start policy), so the comparison is unpaired: each row's mean with its
 95 % t-interval over seeds and whether the two intervals are apart (issue 17's "seed-level
 intervals apart"), the difference of the means with Welch's 95 % interval and t-test, the
-Mann-Whitney U test (exact for small samples: with 5 seeds a row no seed of which overlaps the
-other's reaches p = 2/252 at best), and the ratio of the means (the paper's claim: GC fails at
-most half as often as base). Paired re-training has its own table (`gc_lib.results.paired`).
+Mann-Whitney U test (exact for small samples, ties included: with 5 seeds a row no seed of
+which overlaps the other's reaches p = 2/252 at best), and the ratio of the means (the
+paper's claim: GC fails at most half as often as base). Paired re-training has its own table
+(`gc_lib.results.paired`).
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from itertools import combinations
+from math import comb
 
 import numpy as np
-from scipy.stats import mannwhitneyu, t, ttest_ind
+from scipy.stats import mannwhitneyu, rankdata, t, ttest_ind
 
 from schemas.results import (
     MethodResult,
@@ -44,6 +47,33 @@ def seed_interval(values: Sequence[float], bounds: Bounds = None) -> SeedInterva
     if bounds is not None:
         low, high = max(low, bounds[0]), min(high, bounds[1])
     return SeedInterval(seeds=len(v), mean=mean, ci_low=low, ci_high=high)
+
+
+EXACT_LIMIT = 200_000
+"""The most splits of the pooled seeds into two rows the Mann-Whitney test enumerates (10
+seeds against 10: 184 756); beyond them it takes scipy's normal approximation."""
+
+
+def mann_whitney_p(a: Sequence[float], b: Sequence[float]) -> float:
+    """Two-sided Mann-Whitney U p of two samples, exact where the splits are few enough to
+    enumerate: scipy's own exact distribution holds only without ties, and per-seed failure
+    rates on a common scenario set tie often (two seeds at 0.12 %), where scipy's default
+    falls back on the normal approximation, which is rough at five seeds a row (it gives
+    0.057 where the exact p is 0.056, test_seed_comparison). The exact p enumerates every
+    split of the pooled values into rows of the two sizes: U is ``a``'s sum of mid-ranks less
+    its least possible, and p twice the smaller tail, at most 1."""
+    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    ties = len(np.unique(np.concatenate([x, y]))) < len(x) + len(y)
+    if not ties or comb(len(x) + len(y), len(x)) > EXACT_LIMIT:
+        return float(mannwhitneyu(x, y, alternative="two-sided").pvalue)
+    ranks = rankdata(np.concatenate([x, y]))  # mid-ranks: halves, summed exactly
+    observed = ranks[: len(x)].sum()
+    sums = np.fromiter(
+        (ranks[list(chosen)].sum() for chosen in combinations(range(len(ranks)), len(x))),
+        dtype=np.float64,
+    )
+    tail = min(np.mean(sums <= observed), np.mean(sums >= observed))
+    return float(min(1.0, 2 * tail))
 
 
 def _apart(a: SeedInterval, b: SeedInterval) -> bool:
@@ -74,7 +104,7 @@ def seed_difference(
         ci_low=low,
         ci_high=high,
         welch_p=welch_p,
-        mann_whitney_p=float(mannwhitneyu(a, b, alternative="two-sided").pvalue),
+        mann_whitney_p=mann_whitney_p(a, b),
         ratio=ra.mean / rb.mean if rb.mean != 0 else None,
     )
 

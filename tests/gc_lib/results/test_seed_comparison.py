@@ -3,6 +3,7 @@ Mann-Whitney, the ratio, and the spec's choice of the reference row."""
 
 from __future__ import annotations
 
+from itertools import combinations
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,13 @@ from scipy.stats import mannwhitneyu, t, ttest_ind
 
 from gc_lib.results.comparison import method_results
 from gc_lib.results.comparison_report import write_comparison
-from gc_lib.results.seed_comparison import RATE, seed_difference, seed_interval, seed_rows
+from gc_lib.results.seed_comparison import (
+    RATE,
+    mann_whitney_p,
+    seed_difference,
+    seed_interval,
+    seed_rows,
+)
 from schemas.config import CompareConfig
 from schemas.results import FinalTest, RunSummary
 from tests.records import evaluation, record, summary
@@ -39,7 +46,39 @@ def test_intervals_and_tests_match_scipy() -> None:
     apart = [0.05, 0.06, 0.055, 0.045, 0.05]
     far = seed_difference(GC, apart, RATE)
     assert far.apart and far.ci_high is not None and far.ci_high < 0
-    assert far.mann_whitney_p == pytest.approx(mannwhitneyu(GC, apart).pvalue)  # ties: not exact
+    assert far.mann_whitney_p == pytest.approx(2 / 252)  # ties within a row: still exact
+
+
+def _enumerated_p(a: list[float], b: list[float]) -> float:
+    """Two-sided p of U over every split of the pooled values into rows of a's and b's sizes."""
+    pooled = a + b
+
+    def u(first: list[float], second: list[float]) -> float:
+        return sum((x > y) + 0.5 * (x == y) for x in first for y in second)
+
+    observed = u(a, b)
+    splits = [
+        u([pooled[i] for i in chosen], [v for i, v in enumerate(pooled) if i not in chosen])
+        for chosen in map(set, combinations(range(len(pooled)), len(a)))
+    ]
+    less = sum(s <= observed for s in splits) / len(splits)
+    greater = sum(s >= observed for s in splits) / len(splits)
+    return min(1.0, 2 * min(less, greater))
+
+
+def test_mann_whitney_is_exact_with_ties_across_rows() -> None:
+    a = [0.001, 0.002, 0.002, 0.004, 0.005]
+    b = [0.002, 0.03, 0.05, 0.04, 0.02]  # 0.002 in both rows: scipy's default approximates
+    exact = _enumerated_p(a, b)
+    assert exact == pytest.approx(14 / 252)
+    assert mann_whitney_p(a, b) == pytest.approx(exact)
+    assert mannwhitneyu(a, b).pvalue == pytest.approx(0.0570, abs=1e-4)  # what it replaced
+    assert seed_difference(a, b).mann_whitney_p == pytest.approx(exact)
+    tied = [0.01, 0.02, 0.02]
+    assert mann_whitney_p(tied, tied) == pytest.approx(_enumerated_p(tied, tied)) == 1.0
+    one = [0.002]  # a row of one seed, tied with the other's
+    assert mann_whitney_p(one, b) == pytest.approx(_enumerated_p(one, b))
+    assert mann_whitney_p(b, one) == pytest.approx(_enumerated_p(b, one))
 
 
 def test_welch_interval_excludes_zero_exactly_when_p_is_below_five_percent() -> None:
