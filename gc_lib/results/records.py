@@ -176,8 +176,11 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     epoch since it was pooled), every file of them present. A record already kept replaces
     what is there whole, unless the kept one is further along (more epochs, or as many and
     its final test done): a run restarted from scratch, its directory lost with a machine,
-    does not roll back the record of its first execution. Returns the names of the records
-    left as they were, each with the epochs kept and the run's."""
+    does not roll back the record of its first execution. A record that already is the kept
+    one (``target`` the folder it was pooled from, or a link to it: ``--records`` pooling the
+    kept records beside new run directories through a folder of links) stays as it is, never
+    removed to be copied onto itself. Returns the names of the records left as they were,
+    each with the epochs kept and the run's."""
     paths = [
         RunStore.test_failures_path,
         RunStore.curriculum_retest_path,
@@ -187,6 +190,8 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     for run in runs:
         store = RunStore(run.run_dir)
         kept = RunStore(target / Path(run.run_dir).name)
+        if kept.root.exists() and kept.root.resolve() == store.root.resolve():
+            continue
         if kept.manifest_path.exists():
             kept_at, run_at = _progress(kept), _progress(store)
             if kept_at > run_at:

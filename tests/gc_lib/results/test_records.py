@@ -141,3 +141,27 @@ def test_a_kept_record_further_along_than_its_restarted_run_stays(tmp_path: Path
     rerun = _write(tmp_path / "rerun", config)  # as far along: replaces the kept record
     assert keep_records(pool_records(expected, [rerun]).runs, kept_dir) == []
     assert kept.read_test_failures(config.epochs) == []  # the first execution's file is gone
+
+
+def test_records_pooled_from_the_kept_folder_through_links_are_not_removed(tmp_path: Path) -> None:
+    """Kept records and a new run pooled through a folder of links, kept into the records'
+    own folder: the kept records stay whole (copying one onto itself once removed it) and
+    the new run's is added beside them."""
+    expected = _expected()
+    kept_dir = tmp_path / "kept"
+    first = _write(tmp_path / "live", expected[("gc", 0)])
+    RunStore(first).write_test_failures(1, [2, 9])
+    keep_records(pool_records(expected, [first]).runs, kept_dir)
+    new = _write(tmp_path / "live", expected[("base", 0)])
+    links = tmp_path / "links"
+    links.mkdir()
+    for run_dir in (kept_dir / "gc-seed0", new):
+        (links / run_dir.name).symlink_to(run_dir, target_is_directory=True)
+    pooled = pool_records(expected, sorted(links.iterdir()))
+    assert keep_records(pooled.runs, kept_dir) == []
+    assert sorted(p.name for p in kept_dir.iterdir()) == ["base-seed0", "gc-seed0"]
+    kept = RunStore(kept_dir / "gc-seed0")
+    assert kept.read_manifest() == RunStore(first).read_manifest()
+    assert kept.read_test_failures(1) == [2, 9]
+    assert keep_records(pool_records(expected, [kept_dir / "gc-seed0"]).runs, kept_dir) == []
+    assert kept.read_test_failures(1) == [2, 9]  # kept into its own folder directly, too
