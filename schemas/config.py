@@ -162,7 +162,8 @@ class AgentConfig(_Strict):
         "random",
         description="The actions of the first learning_starts steps: 'random' (uniform, SB3's) "
         "or 'heuristic' (the benchmark's hand-written controller, so the replay buffer starts "
-        "with demonstrations; LunarLander only: gymnasium's heuristic lander).",
+        "with demonstrations; LunarLander only: gymnasium's heuristic lander). Every method's "
+        "protagonist takes them (each POET pair's agent too); an adversary explores uniformly.",
     )
     recent_replay_share: float = Field(
         0.0,

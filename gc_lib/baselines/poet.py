@@ -36,13 +36,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.ga.stats import search_stats
 from gc_lib.genome.encoders import FixedLengthEncoder, encoder
 from gc_lib.genome.seeding import agent_seed, genome_seed, stream
-from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, load_agent, save_checkpoint
+from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, load_agent
 from gc_lib.rl.interface import (
     CheckpointResolver,
     CurriculumRequest,
@@ -54,7 +53,7 @@ from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import validation_scenarios
 from gc_lib.rl.schedules import CurriculumSchedule
-from gc_lib.rl.training import learn_steps, scheduled_env
+from gc_lib.rl.training import continue_agent, scheduled_env
 from gc_lib.system.durable import replacing
 from schemas import Genome
 from schemas.config import RunConfig
@@ -272,14 +271,12 @@ def train_pairs(
     timesteps: dict[str, int] = {}
     for pair, (lo, hi) in zip(state.pairs, slices, strict=True):
         env = scheduled_env(config, CurriculumSchedule(curriculum[lo:hi]))
-        vec = DummyVecEnv([lambda env=env: env])
-        source = checkpoint(pair.source_epoch)
-        model = load_agent(config.agent, source, vec, with_buffer=True, name=pair.source_agent)
         seed = agent_seed(config.seed, epoch) + pair.id
-        learn_steps(model, steps, seed, progress, recent_share=config.agent.recent_replay_share)
-        save_checkpoint(model, output, with_buffer=True, name=pair.agent)
+        model = continue_agent(
+            config, env, checkpoint(pair.source_epoch), output, steps, seed, progress,
+            name=pair.source_agent, save_as=pair.agent,
+        )  # fmt: skip
         timesteps[pair.agent] = int(model.num_timesteps)
-        vec.close()
         episodes, failures = episodes + env.episodes, failures + env.failures
         returns += env.returns
         distances.append(env.mean_genetic_distance)

@@ -27,6 +27,7 @@ from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.benchmarks.registry import controller
 from gc_lib.genome.seeding import agent_seed, stream
 from gc_lib.rl.agents import (
+    ADVERSARY,
     BUFFER_SUFFIX,
     POLICY,
     POLICY_FILE,
@@ -255,15 +256,35 @@ def continue_agent(
     progress: ProgressFn | None = None,
     *,
     name: str = POLICY,
+    save_as: str | None = None,
     cls: type[OffPolicyAlgorithm] | None = None,
-    warmup: Policy | None = None,
 ) -> OffPolicyAlgorithm:
-    """Agent ``name`` of checkpoint ``previous``, with its replay buffer, trained ``steps``
-    steps on ``env`` (`learn_steps`) and saved into ``output``; the trained agent."""
+    """The one training start of every method's epoch: agent ``name`` of checkpoint
+    ``previous``, with its replay buffer, trained ``steps`` steps on ``env`` (`learn_steps`)
+    and saved into ``output`` (as ``save_as``, default ``name``); the trained agent.
+
+    The per-epoch training settings come from ``config`` here, for every method alike: the
+    warm-up actions (``agent.warmup_actions``: the benchmark's hand-written controller, for a
+    protagonist; an adversary acts in its own action space and explores uniformly) and the
+    share of each batch drawn from the epoch's own transitions (``agent.recent_replay_share``).
+
+    Args:
+        config: The run's configuration.
+        env: The environment the agent plays this epoch (its scenario schedule applied).
+        previous: The checkpoint directory to continue from.
+        output: The checkpoint directory the trained agent is written to.
+        steps: Environment steps to train.
+        seed: The epoch's seed for the agent (`gc_lib.genome.seeding.agent_seed`).
+        progress: Called with ``(steps done, steps)`` about ten times.
+        name: The agent to load (``policy``, ``adversary``, a POET pair's agent).
+        save_as: The name it is saved under (default: ``name``).
+        cls: A subclass of the algorithm to load with (RARARL's risk-sensitive agents).
+    """
     vec = DummyVecEnv([lambda: env])
     model = load_agent(config.agent, previous, vec, with_buffer=True, name=name, cls=cls)
+    warmup = None if name == ADVERSARY else warmup_policy(config)
     learn_steps(model, steps, seed, progress, warmup, config.agent.recent_replay_share)
-    save_checkpoint(model, output, with_buffer=True, name=name)
+    save_checkpoint(model, output, with_buffer=True, name=save_as or name)
     vec.close()
     return model
 
@@ -281,8 +302,5 @@ def train_epoch(
     start = time.perf_counter()
     env = scheduled_env(config, schedule)
     seed = agent_seed(config.seed, epoch)
-    model = continue_agent(
-        config, env, previous, output, config.steps_per_epoch, seed, progress,
-        warmup=warmup_policy(config),
-    )  # fmt: skip
+    model = continue_agent(config, env, previous, output, config.steps_per_epoch, seed, progress)
     return train_stats(env, config.steps_per_epoch, int(model.num_timesteps), start)
