@@ -27,6 +27,7 @@ from schemas.results import (
     RunSummary,
 )
 from tasks import registry, tracking
+from tasks.run_identity import bind
 from tasks.stages import epoch_policy, run_context
 
 
@@ -133,6 +134,7 @@ def roll_back(run_dir: str | Path, epoch: int) -> RunManifest:
     """
     store = RunStore(run_dir)
     store.verify_checkpoint(epoch)
+    bind(store, store.read_manifest())  # a copy rolls back its own MLflow run, not the original's
     manifest = store.rollback(epoch)
     old = manifest.mlflow_run_id
     manifest.mlflow_run_id = tracking.start_run(

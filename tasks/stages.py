@@ -40,6 +40,7 @@ from schemas.results import (
 )
 from tasks import tracking
 from tasks.renders import render_failures
+from tasks.run_identity import bind
 
 
 def run_context(handle: RunHandle) -> tuple[RunStore, RunConfig]:
@@ -72,6 +73,10 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
     manifest = store.read_manifest()
     if manifest.config.model_copy(update={"epochs": config.epochs}) != config:
         raise ResumeMismatch(f"{store.root} holds a run with a different configuration")
+    binding = bind(store, manifest)  # a moved or copied directory: whose MLflow run it is
+    manifest = binding.manifest
+    if (moved_or_copied := binding.message(store.root)) is not None:
+        get_run_logger().info(moved_or_copied)
     versions = _appended(manifest.code_versions, code_version())
     hosts = _appended(manifest.hosts, host_description())
     provenance = (versions, hosts) != (manifest.code_versions, manifest.hosts)
