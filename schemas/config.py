@@ -10,6 +10,7 @@ reads as the whole reference (docs/config.md is generated from it).
 
 from __future__ import annotations
 
+import hashlib
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
@@ -556,6 +557,10 @@ class RunConfig(_Strict):
     def max_episode_steps(self) -> int | None:
         """The episode step budget (None: a gymnasium environment's registered time limit)."""
         return self.env.max_episode_steps
+
+    def config_hash(self) -> str:
+        """16 hex digits of the SHA-256 of the config's JSON: equal configs, equal hashes."""
+        return hashlib.sha256(self.model_dump_json().encode()).hexdigest()[:16]
 
     def flat_params(self) -> dict[str, str]:
         """Every field as ``dotted.name -> str(value)``, for MLflow params."""

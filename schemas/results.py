@@ -232,6 +232,20 @@ class FinalTest(_Record):
     selected: EvaluationResult = Field(description="The selected epoch's policy.")
 
 
+class WarmStart(_Record):
+    """What a warm-started run (``init_from``, a retrain's champion) actually loaded."""
+
+    source: str = Field(description="The checkpoint directory loaded (resolved path).")
+    mlflow_run_id: str | None = Field(
+        None, description="The MLflow run of the run directory it belongs to (None: none)."
+    )
+    config_hash: str | None = Field(
+        None, description="That run's config hash (`RunConfig.config_hash`; None: no run)."
+    )
+    epoch: int | None = Field(None, description="Its epoch in that run (None: no run).")
+    carried: str = Field("", description="What came over: policy, optimisers, replay buffer.")
+
+
 class RunManifest(_Record):
     """The state of a run directory: its config, its MLflow run and the committed epochs."""
 
@@ -255,6 +269,9 @@ class RunManifest(_Record):
         "created it, then each other one a resume ran on, in order; a run made before this "
         "field existed has none, and 'unrecorded' first once resumed. Runs repeat to the last "
         "digit on one machine and library versions only.",
+    )
+    warm_start: WarmStart | None = Field(
+        None, description="What the run's epoch 0 was loaded from (None: trained from scratch)."
     )
     epochs: list[EpochRecord] = Field(default_factory=list)
     registered_model: str | None = Field(None, description="models:/name/version once finished.")

@@ -16,7 +16,6 @@ task is retried or resumed, and the version is linked to the logged model (``mod
 
 from __future__ import annotations
 
-import hashlib
 import importlib.metadata
 import json
 import logging
@@ -66,11 +65,6 @@ def _existing_version(name: str, run_id: str, epoch: int) -> ModelVersion | None
         return None
     same = [v for v in versions if v.tags.get("epoch") == str(epoch)]
     return same[0] if same else None
-
-
-def config_hash(config: RunConfig) -> str:
-    """A short hash of the whole config (the same config, the same hash)."""
-    return hashlib.sha256(config.model_dump_json().encode()).hexdigest()[:16]
 
 
 def log_policy_model(
@@ -136,7 +130,7 @@ def log_policy_model(
             if config.init_from is None
             else f"checkpoint {config.init_from}",
             "git_commit": code_version(),
-            "config_hash": config_hash(config),
+            "config_hash": config.config_hash(),
             "curricula": f"runs:/{run_id}/curricula",
             **{key: f"{value:.6g}" for key, value in (results or {}).items()},
         },

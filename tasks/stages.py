@@ -16,7 +16,7 @@ from prefect.cache_policies import NO_CACHE
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.methods.registry import check, get_method
 from gc_lib.results.curriculum_retest import replays_curricula, retest_of
-from gc_lib.results.policy_source import checkpoint_dir
+from gc_lib.results.policy_source import warm_start
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from gc_lib.rl.evaluation import play, summarize
@@ -24,7 +24,7 @@ from gc_lib.rl.interface import CurriculumRequest, IterationReport, TrainingRequ
 from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import held_out_scenarios
-from gc_lib.rl.training import warm_start_checkpoint, warm_start_source
+from gc_lib.rl.training import warm_start_checkpoint
 from gc_lib.system.code_version import code_version
 from gc_lib.system.host import host_description
 from gc_lib.system.threads import single_core
@@ -116,22 +116,21 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
     logger = get_run_logger()
     single_core()
     method = check(config)
-    start = None if config.init_from is None else checkpoint_dir(Path(config.init_from))
-    if start is not None:
-        warm_start_source(config, start)
+    source = warm_start(config)  # checked against the config before anything is written
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))
     if config.validation_set_size:
         store.write_validation_set(
             held_out_scenarios(config.benchmark, config.validation_set_size, split="validation")
         )
-    if start is not None:
-        carried = warm_start_checkpoint(config, start, store.epoch_dir(0))
-        logger.info("warm start from %s (%s)", start, carried)
+    if source is not None:
+        carried = warm_start_checkpoint(config, Path(source.source), store.epoch_dir(0))
+        source = source.model_copy(update={"carried": carried})
+        logger.info("warm start from %s (%s)", source.source, carried)
     else:
         method.initial_checkpoint(config, store.epoch_dir(0))
     versions, hosts = [code_version()], [host_description()]
-    run_id = tracking.start_run(config, store.root, versions, hosts)
+    run_id = tracking.start_run(config, store.root, versions, hosts, source)
     store.write_manifest(
         RunManifest(
             config=config,
@@ -140,6 +139,7 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
             tracking_uri=tracking.tracking_uri(),
             code_versions=versions,
             hosts=hosts,
+            warm_start=source,
         )
     )
     logger.info("run directory %s, MLflow run %s", store.root, run_id)

@@ -30,7 +30,7 @@ from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
-from schemas.results import EpochRecord, FinalTest, RunManifest
+from schemas.results import EpochRecord, FinalTest, RunManifest, WarmStart
 from tasks.locks import lock
 from tasks.tracking_store import is_sqlite, tracking_uri
 
@@ -109,9 +109,16 @@ UNRECORDED = "unrecorded"
 """Stands for the code or machine of a run made before manifests recorded it."""
 
 
-def start_run(config: RunConfig, run_dir: Path, code_versions: list[str], hosts: list[str]) -> str:
+def start_run(
+    config: RunConfig,
+    run_dir: Path,
+    code_versions: list[str],
+    hosts: list[str],
+    warm_start: WarmStart | None = None,
+) -> str:
     """Create the MLflow run of a training, with every config field as a param, the code that
-    writes it as the tag `CODE_VERSION_TAG` and the machine as `HOST_TAG`."""
+    writes it as the tag `CODE_VERSION_TAG`, the machine as `HOST_TAG` and, for a warm start,
+    what was loaded as ``warm_start.*`` tags (source, its MLflow run, config hash, epoch)."""
     mlflow_client = client()
     experiment_id = _experiment_id(mlflow_client, config.benchmark)
     run = mlflow_client.create_run(
@@ -126,12 +133,20 @@ def start_run(config: RunConfig, run_dir: Path, code_versions: list[str], hosts:
             "run_dir": str(run_dir.resolve()),
             CODE_VERSION_TAG: _versions_tag(code_versions),
             HOST_TAG: _hosts_tag(hosts),
+            **_warm_start_tags(warm_start),
         },
     )
     params = [Param(key, value) for key, value in config.flat_params().items()]
     mlflow_client.log_batch(run.info.run_id, params=params)
     mlflow_client.log_text(run.info.run_id, config.model_dump_json(indent=2), "config.json")
     return run.info.run_id
+
+
+def _warm_start_tags(warm_start: WarmStart | None) -> dict[str, str]:
+    if warm_start is None:
+        return {}
+    fields = warm_start.model_dump(exclude_none=True)
+    return {f"warm_start.{key}": str(value) for key, value in fields.items() if value != ""}
 
 
 def link_rollback(old_run_id: str, new_run_id: str, epoch: int) -> None:

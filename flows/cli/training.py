@@ -26,14 +26,11 @@ def _check_warm_start(config: RunConfig) -> None:
     """A bad ``init_from`` in one line, before Prefect starts or anything is written."""
     if config.init_from is None:
         return
-    from gc_lib.results.policy_source import PolicySourceError, checkpoint_dir
-    from gc_lib.rl.training import warm_start_source
+    from gc_lib.results.policy_source import warm_start
 
     try:
-        warm_start_source(config, checkpoint_dir(Path(config.init_from)))
-    except PolicySourceError as error:
-        raise UsageError(str(error).replace("checkpoint:", "init_from:", 1)) from None
-    except ValueError as error:
+        warm_start(config)
+    except ValueError as error:  # PolicySourceError is one
         raise UsageError(str(error)) from None
 
 

@@ -18,6 +18,9 @@ from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.run_store import RunDirError, RunStore
 from gc_lib.rl.agents import POLICY_FILE, load_policy_file
 from gc_lib.rl.policies import Policy, SB3Policy, act
+from gc_lib.rl.training import warm_start_source
+from schemas.config import RunConfig
+from schemas.results import WarmStart
 
 
 class PolicySourceError(ValueError):
@@ -55,6 +58,46 @@ def checkpoint_dir(path: Path) -> Path:
     if not manifest.epochs:
         raise PolicySourceError(f"checkpoint: {path} has no committed epoch yet")
     return store.epoch_dir(manifest.selected_epoch)
+
+
+def warm_start(config: RunConfig) -> WarmStart | None:
+    """What ``config.init_from`` stands for, checked against the config before anything is
+    written (`gc_lib.rl.training.warm_start_source`: backend, algorithm, layer sizes, spaces;
+    and, for an epoch of a run directory, the benchmark that run trained on), as the record the
+    new run keeps of its source (None: no ``init_from``). `PolicySourceError` or ValueError,
+    one line naming ``init_from``.
+
+    Args:
+        config: The configuration of the run to warm-start.
+    """
+    if config.init_from is None:
+        return None
+    try:
+        directory = checkpoint_dir(Path(config.init_from))
+    except PolicySourceError as error:
+        raise PolicySourceError(str(error).replace("checkpoint:", "init_from:", 1)) from None
+    warm_start_source(config, directory)
+    record = WarmStart(source=str(directory.resolve()))
+    owner = RunStore.holding(directory)
+    if owner is None:
+        return record
+    store, epoch = owner
+    try:
+        source = store.read_manifest()
+    except RunDirError as error:
+        raise PolicySourceError(f"init_from: {error}") from None
+    if source.config.benchmark != config.benchmark:
+        raise PolicySourceError(
+            f"init_from: {config.init_from} was trained on {source.config.benchmark}; this "
+            f"run trains on {config.benchmark}"
+        )
+    return record.model_copy(
+        update={
+            "mlflow_run_id": source.mlflow_run_id,
+            "config_hash": source.config.config_hash(),
+            "epoch": epoch,
+        }
+    )
 
 
 def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPolicy:

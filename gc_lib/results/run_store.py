@@ -30,6 +30,7 @@ from __future__ import annotations
 import fcntl
 import json
 import pickle
+import shutil
 import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -99,6 +100,16 @@ class RunStore:
     def epoch_dir(self, epoch: int) -> Path:
         return self.root / "epochs" / f"{epoch:04d}"
 
+    @classmethod
+    def holding(cls, checkpoint: Path) -> tuple[RunStore, int] | None:
+        """The run directory ``checkpoint`` is an epoch directory of, and that epoch (None: it
+        is not one, e.g. a loose policy folder)."""
+        epochs = checkpoint.parent
+        if epochs.name != "epochs" or not checkpoint.name.isdigit():
+            return None
+        store = cls(epochs.parent)
+        return (store, int(checkpoint.name)) if store.exists() else None
+
     def curriculum_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / "curriculum.json"
 
@@ -112,6 +123,7 @@ class RunStore:
         A second process gets `RunDirBusy` at once, or with ``wait`` blocks until the first
         releases it.
         """
+        created = not self.root.exists()
         self.root.mkdir(parents=True, exist_ok=True)
         with open(self.root / ".lock", "w") as handle:
             try:
@@ -121,6 +133,10 @@ class RunStore:
             try:
                 yield
             finally:
+                if created and not self.exists():
+                    # made here and no run came of it (refused, or failed before its
+                    # manifest): no half-made run directory is left behind
+                    shutil.rmtree(self.root, ignore_errors=True)
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
     def check_free(self, wait: bool = False) -> None:

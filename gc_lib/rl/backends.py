@@ -72,9 +72,22 @@ def backend(name: BackendId | str) -> Backend:
     raise ValueError(f"agent.backend: unknown backend {name!r} (known: {', '.join(BACKENDS)})")
 
 
-def zip_identity(path: Path) -> tuple[str, str]:
-    """``(backend, algorithm)`` of a policy zip, from the policy class SB3 records in it
-    (e.g. ``sbx.sac.policies`` -> ``("sbx", "sac")``). ValueError if it is not one."""
+@dataclass(frozen=True)
+class PolicyFile:
+    """What a policy zip says of the agent in it, read without loading it."""
+
+    backend: str
+    algorithm: str
+    net_arch: Any
+    """``policy_kwargs["net_arch"]`` as saved (a list of layer sizes; None if not saved)."""
+    observation_shape: tuple[int, ...] | None
+    action_shape: tuple[int, ...] | None
+
+
+def policy_file(path: Path) -> PolicyFile:
+    """The backend, algorithm, network shape and spaces of a policy zip, from the ``data``
+    record SB3 and SBX write into it (the policy class, e.g. ``sbx.sac.policies`` ->
+    ``("sbx", "sac")``). ValueError (one line) if it is not a SAC or TD3 policy file."""
     try:
         with zipfile.ZipFile(path) as archive:
             data = json.loads(archive.read("data"))
@@ -86,4 +99,25 @@ def zip_identity(path: Path) -> tuple[str, str]:
     algorithm = parts[1] if len(parts) > 1 else ""
     if package is None or algorithm not in ALGORITHM_NAMES:
         raise ValueError(f"{path} holds a {module} policy, not SAC or TD3 of SB3 or SBX")
-    return package, algorithm
+    kwargs = data.get("policy_kwargs")
+    return PolicyFile(
+        backend=package,
+        algorithm=algorithm,
+        net_arch=kwargs.get("net_arch") if isinstance(kwargs, dict) else None,
+        observation_shape=_shape(data.get("observation_space")),
+        action_shape=_shape(data.get("action_space")),
+    )
+
+
+def _shape(space: Any) -> tuple[int, ...] | None:
+    """The ``_shape`` SB3 records of a gymnasium space (None: not recorded or not a list)."""
+    shape = space.get("_shape") if isinstance(space, dict) else None
+    if not isinstance(shape, list) or not all(isinstance(n, int) for n in shape):
+        return None
+    return tuple(shape)
+
+
+def zip_identity(path: Path) -> tuple[str, str]:
+    """``(backend, algorithm)`` of a policy zip (`policy_file`). ValueError if it is not one."""
+    info = policy_file(path)
+    return info.backend, info.algorithm

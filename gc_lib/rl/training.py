@@ -10,6 +10,7 @@ than one agent build on these pieces (`gc_lib.baselines.adversarial_training`,
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -35,7 +36,7 @@ from gc_lib.rl.agents import (
     make_agent,
     save_checkpoint,
 )
-from gc_lib.rl.backends import zip_identity
+from gc_lib.rl.backends import policy_file
 from gc_lib.rl.interface import ProgressFn
 from gc_lib.rl.policies import Policy
 from gc_lib.rl.recent_replay import recent_replay
@@ -97,23 +98,46 @@ def initial_checkpoint(config: RunConfig, directory: Path) -> None:
 
 
 def warm_start_source(config: RunConfig, source: Path) -> Path:
-    """``source``, the checkpoint directory a warm-started run starts from, checked before
-    anything is written: ValueError (one line, naming ``init_from``) if it holds no policy, or
-    its policy was trained with another backend or algorithm. (Whether the method can
-    warm-start at all is the method's to say: `gc_lib.methods.registry.check`; where a run
-    directory's checkpoint is, `gc_lib.results.policy_source.checkpoint_dir`.)"""
+    """``source``, the checkpoint directory a warm-started run starts from, checked against the
+    run's config before anything is written: ValueError (one line, naming ``init_from`` and
+    both sides) if it holds no policy, or a policy of another backend or algorithm, with other
+    layer sizes than ``agent.net_arch``, or for other observation or action shapes than the
+    benchmark's. (Whether the method can warm-start at all is the method's to say:
+    `gc_lib.methods.registry.check`; where a run directory's checkpoint is, and the benchmark
+    its run trained on, `gc_lib.results.policy_source`.)
+
+    Args:
+        config: The configuration of the run that is to start from ``source``.
+        source: A checkpoint directory (``policy.zip``, with its buffer where kept).
+    """
     policy = source / POLICY_FILE
     if not policy.exists():
         raise ValueError(f"init_from: no {POLICY_FILE} in {source}")
     try:
-        trained = zip_identity(policy)
+        trained = policy_file(policy)
     except ValueError as error:
         raise ValueError(f"init_from: {error}") from None
     wanted = (config.agent.backend, config.agent.algorithm)
-    if trained != wanted:
+    if (trained.backend, trained.algorithm) != wanted:
         raise ValueError(
-            f"init_from: {policy} holds a {' '.join(trained)} policy; this run trains "
-            f"{' '.join(wanted)} (set agent.backend and agent.algorithm to match)"
+            f"init_from: {policy} holds a {trained.backend} {trained.algorithm} policy; this "
+            f"run trains {' '.join(wanted)} (set agent.backend and agent.algorithm to match)"
+        )
+    layers = list(config.agent.net_arch)
+    if trained.net_arch is not None and trained.net_arch != layers:
+        raise ValueError(
+            f"init_from: {policy} holds {trained.net_arch} networks; this run's "
+            f"agent.net_arch is {layers} (set agent.net_arch={json.dumps(trained.net_arch)} "
+            "to start from it)"
+        )
+    env = make_env(config.benchmark, **env_kwargs(config))
+    spaces = (env.observation_space.shape, env.action_space.shape)
+    env.close()
+    if (trained.observation_shape, trained.action_shape) != spaces:
+        raise ValueError(
+            f"init_from: {policy} acts on observations of shape {trained.observation_shape} "
+            f"with actions of shape {trained.action_shape}; {config.benchmark} has "
+            f"{spaces[0]} and {spaces[1]}"
         )
     return source
 

@@ -42,10 +42,27 @@ def test_warm_start_continues_steps_optimiser_and_buffer(mlflow_store: Path, bac
     after = load_agent(one.agent, store.epoch_dir(1), with_buffer=True)
     assert store.read_manifest().epochs[0].train.total_steps == after.num_timesteps == 600
     assert after.replay_buffer.size() == 600 and optimiser_steps(after) == 500
+    # the record names what was loaded: the epoch directory, its run, its config
+    a = RunStore(mlflow_store / "a").read_manifest()
+    record = store.read_manifest().warm_start
+    assert record is not None and record.source == str(source.resolve())
+    assert (record.mlflow_run_id, record.config_hash, record.epoch) == (
+        a.mlflow_run_id,
+        one.config_hash(),
+        1,
+    )
+    assert record.carried == "policy, optimisers and replay buffer"
+    tags = MlflowClient(tracking.tracking_uri()).get_run(store.read_manifest().mlflow_run_id)
+    assert tags.data.tags["warm_start.mlflow_run_id"] == a.mlflow_run_id
+    assert tags.data.tags["warm_start.source"] == str(source.resolve())
     other = "sb3" if backend == "sbx" else "sbx"
     mismatched = warm.model_copy(update={"agent": one.agent.model_copy(update={"backend": other})})
     with pytest.raises(ValueError, match=f"holds a {backend} sac policy; this run trains {other}"):
         genetic_curriculum(mismatched, str(mlflow_store / "c"), register_model=False)
+    wider = warm.model_copy(update={"agent": one.agent.model_copy(update={"net_arch": [32, 32]})})
+    with pytest.raises(ValueError, match=r"holds \[16, 16\] networks; this run's agent.net_arch"):
+        genetic_curriculum(wider, str(mlflow_store / "d"), register_model=False)
+    assert not (mlflow_store / "c").exists() and not (mlflow_store / "d").exists()
 
 
 def _retrain_request(mlflow_store: Path, **gate) -> RetrainConfig:

@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks import make_env
 from gc_lib.rl.agents import load_policy_file, make_agent, save_checkpoint
-from gc_lib.rl.backends import zip_identity
+from gc_lib.rl.backends import policy_file, zip_identity
 from gc_lib.rl.training import warm_start_source
 from schemas.presets import build_config
 from tests.agent_state import BACKENDS, same_weights
@@ -55,6 +55,36 @@ def test_a_warm_start_from_another_backend_is_refused(tmp_path: Path) -> None:
     missing = warm.model_copy(update={"init_from": str(tmp_path / "nowhere")})
     with pytest.raises(ValueError, match=r"^init_from: no policy.zip in .*nowhere$"):
         warm_start_source(missing, tmp_path / "nowhere")
+
+
+def test_a_warm_start_must_match_the_network_and_the_spaces(tmp_path: Path) -> None:
+    """The policy file says its layer sizes and spaces; a config that would train another
+    network, or on another benchmark, is refused naming both sides."""
+    source = build_config("lunar-lander", "smoke")
+    model = make_agent(source.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=0)
+    save_checkpoint(model, tmp_path, with_buffer=False)
+    info = policy_file(tmp_path / "policy.zip")
+    assert (info.net_arch, info.observation_shape, info.action_shape) == ([16, 16], (8,), (2,))
+    wider = build_config(
+        "lunar-lander",
+        "smoke",
+        overrides={"init_from": str(tmp_path), "agent.net_arch": [32, 32]},
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"^init_from: .*policy.zip holds \[16, 16\] networks; this run's agent.net_arch "
+        r"is \[32, 32\] \(set agent.net_arch=\[16, 16\] to start from it\)$",
+    ):
+        warm_start_source(wider, tmp_path)
+    walker = build_config("bipedal-walker-system", "smoke", overrides={"init_from": str(tmp_path)})
+    with pytest.raises(
+        ValueError,
+        match=r"^init_from: .*policy.zip acts on observations of shape \(8,\) with actions of "
+        r"shape \(2,\); bipedal-walker-system has \(24,\) and \(4,\)$",
+    ):
+        warm_start_source(walker, tmp_path)
+    same = build_config("lunar-lander", "smoke", overrides={"init_from": str(tmp_path)})
+    assert warm_start_source(same, tmp_path) == tmp_path
 
 
 def test_sbx_exploration_is_seeded_and_keyed_by_the_policy() -> None:
