@@ -63,7 +63,13 @@ def comparison_spec(
         fields["methods"] = ["gc", "base"]
     given = {"benchmark": benchmark, "seeds": seeds, "preset": preset, "methods": methods}
     fields.update({k: v for k, v in given.items() if v is not None})
-    fields["overrides"] = {**fields.get("overrides", {}), **(overrides or {})}
+    given_overrides = fields.get("overrides", {})
+    if not isinstance(given_overrides, dict):
+        raise ConfigError(
+            f"overrides: expected a table of dotted keys (e.g. [overrides] with "
+            f'"ga.mutation_prob" = 0.2), got {given_overrides!r}'
+        )
+    fields["overrides"] = {**given_overrides, **(overrides or {})}
     return CompareConfig.model_validate(fields)
 
 

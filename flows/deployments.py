@@ -21,13 +21,16 @@ from schemas.promotion import RetrainConfig
 
 
 def training_deployment(
-    config: RunConfig, name: str | None = None, cron: str | None = None
+    config: RunConfig, name: str | None = None, cron: str | None = None, timezone: str = "UTC"
 ) -> RunnerDeployment:
-    """A deployment of `genetic_curriculum` with ``config`` as its default parameter."""
+    """A deployment of `genetic_curriculum` with ``config`` as its default parameter (on the
+    schedule ``cron`` in ``timezone``, if given)."""
+    from prefect.client.schemas.schedules import CronSchedule
+
     return genetic_curriculum.to_deployment(
         name=name or f"{config.benchmark}-{config.method}-{config.preset}",
         parameters={"config": config.model_dump(mode="json")},
-        cron=cron,
+        schedule=CronSchedule(cron=cron, timezone=timezone) if cron else None,
         tags=[config.benchmark, config.method, config.preset],
         description=f"Train {config.method} on {config.benchmark} ({config.preset} preset).",
     )

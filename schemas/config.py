@@ -38,8 +38,41 @@ def _check_ent_coef(value: object) -> str | float:
     raise ValueError(f"must be 'auto' or a number > 0, got {value!r}")
 
 
+def _a_number(value: Any) -> Any:
+    """A number field takes a number: pydantic would take ``true`` as 1 and the text ``"5"``
+    as 5 (a TOML spec's quoted value, a JSON string), so those are refused here."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, got the boolean {str(value).lower()}")
+    if isinstance(value, str):
+        raise ValueError(f"expected a number, got the text {value!r}")
+    return value
+
+
+Int = Annotated[int, BeforeValidator(_a_number)]
+"""An integer field: neither ``true`` nor ``"5"``."""
+Real = Annotated[float, BeforeValidator(_a_number)]
+"""A float field: neither ``true`` nor ``"0.1"``."""
+
+
+MAX_SCENARIOS = 1_000_000
+"""The most scenarios one population, curriculum or held-out set may hold: each is a list of
+genomes in memory and on disk, played every epoch (the paper's largest is 2500)."""
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        """An unknown key is named with the keys this section knows (pydantic says only
+        "Extra inputs are not permitted")."""
+        if isinstance(data, dict):
+            unknown = [key for key in data if key not in cls.model_fields]
+            if unknown:
+                known = ", ".join(cls.model_fields)
+                raise ValueError(f"{unknown[0]}: unknown field (known: {known})")
+        return data
 
 
 FailureKind = Literal["terminated", "return_below", "info_key", "function"]
@@ -57,7 +90,7 @@ class FailureSpec(_Strict):
         "step's info[`key`] is true; 'function': `function`(info, episode_return, terminated, "
         "truncated, length) returns true.",
     )
-    threshold: float | None = Field(None, description="return_below: the return threshold.")
+    threshold: Real | None = Field(None, description="return_below: the return threshold.")
     key: str | None = Field(None, min_length=1, description="info_key: the info entry.")
     function: str | None = Field(
         None,
@@ -88,7 +121,10 @@ class FailureSpec(_Strict):
             if name == "terminated" and not value:
                 fields["kind"] = "terminated"
             elif name == "return_below":
-                fields.update(kind="return_below", threshold=value)
+                try:
+                    fields.update(kind="return_below", threshold=float(value))
+                except ValueError:
+                    raise ValueError(f"return_below: {value!r} is not a number") from None
             elif name == "info":
                 fields.update(kind="info_key", key=value)
             elif name == "function":
@@ -100,13 +136,18 @@ class FailureSpec(_Strict):
                     f"unknown part {part!r} (use terminated, return_below=R, info=KEY, "
                     "function=module:fn, and optionally timeout=success|failure)"
                 )
+        if "kind" not in fields:
+            raise ValueError(
+                f"{text!r} names no rule (give one of terminated, return_below=R, info=KEY, "
+                "function=module:fn)"
+            )
         return cls.model_validate(fields)
 
 
 class EnvConfig(_Strict):
     """Benchmark environment settings shared by training, the GA and evaluation."""
 
-    max_episode_steps: int | None = Field(
+    max_episode_steps: Int | None = Field(
         None,
         ge=1,
         description="Step budget of an episode; not reaching the goal within it is a failure. "
@@ -118,7 +159,7 @@ class EnvConfig(_Strict):
         description="Gymnasium environments only: when an episode is a failure (None: when "
         "the environment terminates it).",
     )
-    scenario_steps: list[Annotated[int, Field(ge=0)]] = Field(
+    scenario_steps: list[Annotated[Int, Field(ge=0)]] = Field(
         default_factory=list,
         description="Gymnasium environments only: steps at which the environment's np_random "
         "draws are scenario too (e.g. a gust of wind at step 50), besides those at reset.",
@@ -140,23 +181,23 @@ class AgentConfig(_Strict):
         "choice) or 'sb3' (PyTorch; needed by rararl). Both save the same checkpoint files. "
         "The default 'sb3' is what runs recorded before this field existed used.",
     )
-    net_arch: list[Annotated[int, Field(ge=1)]] = Field(
+    net_arch: list[Annotated[Int, Field(ge=1)]] = Field(
         min_length=1, description="Hidden layer sizes of actor and critics (ReLU)."
     )
-    learning_rate: float = Field(gt=0, description="Adam learning rate.")
-    gamma: float = Field(gt=0, lt=1, description="Discount factor.")
-    batch_size: int = Field(ge=1, description="Minibatch size of each gradient step.")
-    buffer_size: int = Field(ge=1, description="Replay buffer capacity (transitions).")
-    tau: float = Field(0.005, gt=0, le=1, description="Polyak coefficient of target networks.")
-    learning_starts: int = Field(
+    learning_rate: Real = Field(gt=0, description="Adam learning rate.")
+    gamma: Real = Field(gt=0, lt=1, description="Discount factor.")
+    batch_size: Int = Field(ge=1, description="Minibatch size of each gradient step.")
+    buffer_size: Int = Field(ge=1, description="Replay buffer capacity (transitions).")
+    tau: Real = Field(0.005, gt=0, le=1, description="Polyak coefficient of target networks.")
+    learning_starts: Int = Field(
         100, ge=0, description="Uniform random actions for this many steps before learning."
     )
-    train_freq: int = Field(1, ge=1, description="Environment steps between updates.")
-    gradient_steps: int = Field(1, ge=1, description="Gradient steps per update.")
+    train_freq: Int = Field(1, ge=1, description="Environment steps between updates.")
+    gradient_steps: Int = Field(1, ge=1, description="Gradient steps per update.")
     ent_coef: Annotated[str | float, BeforeValidator(_check_ent_coef)] = Field(
         "auto", description="SAC entropy coefficient; 'auto' learns it."
     )
-    action_noise_std: float = Field(
+    action_noise_std: Real = Field(
         0.1, ge=0, description="TD3 Gaussian exploration noise (fraction of the action range)."
     )
     warmup_actions: Literal["random", "heuristic"] = Field(
@@ -166,7 +207,7 @@ class AgentConfig(_Strict):
         "with demonstrations; LunarLander only: gymnasium's heuristic lander). Every method's "
         "protagonist takes them (each POET pair's agent too); an adversary explores uniformly.",
     )
-    recent_replay_share: float = Field(
+    recent_replay_share: Real = Field(
         0.0,
         ge=0,
         le=1,
@@ -180,14 +221,16 @@ class AgentConfig(_Strict):
 class GAConfig(_Strict):
     """Curriculum generation by the genetic algorithm (paper, Algorithm 1)."""
 
-    population_size: int = Field(100, ge=1, description="M_pop: genomes evaluated per iteration.")
-    curriculum_size: int = Field(
-        100, ge=1, description="M_train: failures collected before training starts."
+    population_size: Int = Field(
+        100, ge=1, le=MAX_SCENARIOS, description="M_pop: genomes evaluated per iteration."
     )
-    mutation_prob: float = Field(
+    curriculum_size: Int = Field(
+        100, ge=1, le=MAX_SCENARIOS, description="M_train: failures collected before training."
+    )
+    mutation_prob: Real = Field(
         0.1, ge=0, le=1, description="p_mu: chance each offspring is crossed with a random genome."
     )
-    max_iterations: int = Field(
+    max_iterations: Int = Field(
         20, ge=1, description="Cap on GA iterations per epoch (the curriculum may stay short)."
     )
     parent_selection: ParentSelection = Field(
@@ -214,7 +257,7 @@ class GAConfig(_Strict):
         "episode made, fallback draws included, unused genes dropped) or 'raw' (the genes as "
         "bred, whose missing draws come from the seed's stream).",
     )
-    random_share: float = Field(
+    random_share: Real = Field(
         0.0,
         ge=0,
         lt=1,
@@ -222,7 +265,7 @@ class GAConfig(_Strict):
         "the next curriculum scenario (as prioritized level replay mixes new levels in); 0: "
         "the paper's method.",
     )
-    min_iterations: int = Field(
+    min_iterations: Int = Field(
         1,
         ge=1,
         description="GA iterations run even when the first ones already fill the curriculum "
@@ -249,45 +292,64 @@ class GAConfig(_Strict):
         "learnability_rollouts episodes of the stochastic policy, keep the highest p(1 - p): "
         "Sampling For Learnability, Rutherford et al. 2024).",
     )
-    learnability_pool: float = Field(
+    learnability_pool: Real = Field(
         2.0, ge=1, description="selection='learnability': failures searched per kept one."
     )
-    learnability_rollouts: int = Field(
+    learnability_rollouts: Int = Field(
         4, ge=2, description="selection='learnability': stochastic episodes per failure."
     )
+
+    @model_validator(mode="after")
+    def _iterations_in_order(self) -> GAConfig:
+        if self.min_iterations > self.max_iterations:
+            raise ValueError(
+                f"min_iterations: {self.min_iterations} is more than max_iterations "
+                f"({self.max_iterations})"
+            )
+        return self
 
 
 class BaselineConfig(_Strict):
     """Settings of the environment-controlling baselines (spdl, fpo, poet)."""
 
-    performance_threshold: float | None = Field(
+    performance_threshold: Real | None = Field(
         None,
         description="SPDL's V_LB (return that counts as good enough to move on); None: the "
         "benchmark's lower reward threshold (LunarLander 100, BipedalWalker 50, Hopper/Walker "
         "1000).",
     )
-    spdl_kl_bound: float = Field(
+    spdl_kl_bound: Real = Field(
         0.05, gt=0, description="SPDL's ε: bound on KL(p_new || p_old) per update."
     )
-    poet_reward_range: tuple[float, float] | None = Field(
+    poet_reward_range: tuple[Real, Real] | None = Field(
         None,
         description="POET's minimal criterion [lower, upper]: a child env is admitted if its "
         "parent's agent scores within it; parents need >= lower. None: the paper's values "
         "(LunarLander 100-250, BipedalWalker 50-300, Hopper/Walker 1000-2000).",
     )
-    poet_max_pairs: int = Field(4, ge=1, description="POET's cap on active (env, agent) pairs.")
-    poet_interval: int = Field(
+    poet_max_pairs: Int = Field(4, ge=1, description="POET's cap on active (env, agent) pairs.")
+    poet_interval: Int = Field(
         2, ge=1, description="POET mutates environments and transfers agents every N epochs."
     )
-    poet_mutation_std: float = Field(
+    poet_mutation_std: Real = Field(
         0.1, gt=0, description="POET's mutation: Gaussian step on each mutated difficulty."
     )
+
+    @model_validator(mode="after")
+    def _range_in_order(self) -> BaselineConfig:
+        bounds = self.poet_reward_range
+        if bounds is not None and not bounds[0] < bounds[1]:
+            raise ValueError(
+                f"poet_reward_range: the lower bound {bounds[0]:g} must be below the upper "
+                f"{bounds[1]:g}"
+            )
+        return self
 
 
 class AdversaryConfig(_Strict):
     """The second agent of the adversarial methods (rarl, rararl, pr-mdp, nr-mdp)."""
 
-    alpha: float | None = Field(
+    alpha: Real | None = Field(
         None,
         ge=0,
         le=1,
@@ -296,19 +358,19 @@ class AdversaryConfig(_Strict):
         "takes full control on its turns). None: the paper's selected value (RARL 0.1, PR-MDP "
         "0.1, NR-MDP 0.05).",
     )
-    steps_ratio: float = Field(
+    steps_ratio: Real = Field(
         1.0, gt=0, description="Adversary training steps per protagonist training step."
     )
-    turn_interval: int = Field(
+    turn_interval: Int = Field(
         10,
         ge=1,
         description="RARARL's ξ: protagonist steps per adversary step (the adversary takes full "
         "control for one step after every ξ; the paper selected ξ = 10).",
     )
-    risk_weight: float = Field(
+    risk_weight: Real = Field(
         0.1, ge=0, description="RARARL's λ: weight of Var(Q) in action choice (Pan et al.: 0.1)."
     )
-    ensemble_size: int = Field(
+    ensemble_size: Int = Field(
         5, ge=2, description="RARARL's number of critics (risk = their variance)."
     )
 
@@ -320,7 +382,7 @@ class Variant(_Strict):
         pattern=LABEL_PATTERN, description="Row name; also names its runs' directories."
     )
     method: MethodId = Field(description="Training method.")
-    seeds: Annotated[int, Field(ge=1)] | list[Annotated[int, Field(ge=0)]] | None = Field(
+    seeds: Annotated[Int, Field(ge=1)] | list[Annotated[Int, Field(ge=0)]] | None = Field(
         None,
         description="Seeds 0..seeds-1, or the seeds listed (with starts: the starts this row "
         "continues, e.g. [2, 3, 4] when the other starts' run directories are gone); None: the "
@@ -363,7 +425,7 @@ class CompareConfig(_Strict):
     variants: list[Variant] = Field(
         default_factory=list, description="Further rows (after the methods), in table order."
     )
-    seeds: int = Field(1, ge=1, description="Seeds 0..seeds-1 per row (unless a row says).")
+    seeds: Int = Field(1, ge=1, description="Seeds 0..seeds-1 per row (unless a row says).")
     preset: str = Field("demo", description="Preset every run starts from.")
     overrides: dict[str, Any] = Field(
         default_factory=dict, description="Dotted config overrides applied to every run."
@@ -494,30 +556,37 @@ class RunConfig(_Strict):
         "gc-generation for gc with another consumption rule); None: the method.",
     )
     preset: str = Field("custom", description="Name of the preset this config started from.")
-    seed: int = Field(0, ge=0, le=2**31 - 1, description="Run seed (agent, GA, scenarios).")
-    epochs: int = Field(ge=1, description="Epochs of GA + training + evaluation.")
-    steps_per_epoch: int = Field(ge=1, description="Environment steps of training per epoch.")
-    test_set_size: int = Field(ge=1, description="Held-out random scenarios for evaluation.")
-    validation_set_size: int = Field(
+    seed: Int = Field(0, ge=0, le=2**31 - 1, description="Run seed (agent, GA, scenarios).")
+    epochs: Int = Field(ge=1, description="Epochs of GA + training + evaluation.")
+    steps_per_epoch: Int = Field(ge=1, description="Environment steps of training per epoch.")
+    test_set_size: Int = Field(
+        ge=1, le=MAX_SCENARIOS, description="Held-out random scenarios for evaluation."
+    )
+    validation_set_size: Int = Field(
         0,
         ge=0,
+        le=MAX_SCENARIOS,
         description="Random scenarios, apart from the test set, every epoch's policy is also "
         "scored on; the epoch with the lowest validation failure rate is the run's selected "
         "policy (the one registered). 0: no validation, the last epoch is selected.",
     )
-    final_test_set_size: int = Field(
+    final_test_set_size: Int = Field(
         0,
         ge=0,
+        le=MAX_SCENARIOS,
         description="After the last epoch, the final and the selected policy are tested on "
         "this many held-out scenarios (the test set's seeds, extended). 0: not done.",
     )
-    rollout_envs: int = Field(
-        100, ge=1, description="Environments stepped together (one batched policy call a step)."
+    rollout_envs: Int = Field(
+        100,
+        ge=1,
+        le=10_000,
+        description="Environments stepped together (one batched policy call a step).",
     )
-    render_failures: int = Field(
+    render_failures: Int = Field(
         2, ge=0, description="Failing test scenarios rendered to GIF and logged to MLflow."
     )
-    render_every: int = Field(1, ge=1, description="Render failures every this many epochs.")
+    render_every: Int = Field(1, ge=1, description="Render failures every this many epochs.")
     init_from: str | None = Field(
         None,
         description="Checkpoint directory the run starts from instead of an untrained agent "

@@ -162,6 +162,10 @@ def read_genome_file(path: Path, index: int | None = None) -> Genome:
     try:
         if isinstance(data, dict) and "genomes" in data:
             curriculum = Curriculum.model_validate(data)
+            if not curriculum.genomes:
+                raise GenomeFileError(
+                    f"genome_file: {path} is a curriculum of no genomes: nothing to replay"
+                )
             if index is None or not 0 <= index < len(curriculum.genomes):
                 raise GenomeFileError(
                     f"index: {path} is a curriculum of {len(curriculum.genomes)} genomes; "

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import copy
+import re
 from typing import Any
 
 from pydantic import ValidationError
@@ -223,17 +224,44 @@ def _set_dotted(tree: dict[str, Any], dotted: str, value: Any) -> None:
 
 
 def format_validation_error(error: ValidationError) -> str:
-    """One line naming the first bad field, e.g. ``ga.mutation_prob: Input should be <= 1``."""
+    """One line naming the first bad field, the rule and the value given, e.g.
+    ``ga.mutation_prob: Input should be less than or equal to 1 (got 2)``."""
     first = error.errors()[0]
     if first["type"] == "json_invalid":  # a truncated or hand-broken file
         return f"not valid JSON ({first['msg'].removeprefix('Invalid JSON: ')})"
     more = len(error.errors()) - 1
     suffix = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
     message = first["msg"].removeprefix("Value error, ")  # a validator's own words
-    if not first["loc"]:  # a model-level check: its message names the field itself
+    if first["type"] != "value_error" and _shown(first.get("input")):
+        message += f" (got {first['input']!r})"  # a validator's words name the value already
+    loc = ".".join(str(part) for part in first["loc"] if not _union_branch(part))
+    if not loc:  # a model-level check: its message names the field itself
         return f"{message}{suffix}"
-    loc = ".".join(str(part) for part in first["loc"])
+    if first["type"] == "value_error" and _FIELD_FIRST.match(message):
+        return f"{loc}.{message}{suffix}"  # a section's check naming its own field
     return f"{loc}: {message}{suffix}"
+
+
+_FIELD_FIRST = re.compile(r"^\w+: ")
+
+
+_TYPE_TAGS = frozenset({"int", "float", "str", "bool", "list", "dict", "tuple", "none"})
+
+
+def _union_branch(part: object) -> bool:
+    """A ``loc`` part naming which member of a union pydantic tried (``int``,
+    ``function-after[...]``), not a field: left out of the field's dotted name."""
+    if isinstance(part, int):
+        return False
+    text = str(part)
+    return text in _TYPE_TAGS or not re.fullmatch(r"\w+", text)
+
+
+def _shown(value: Any) -> bool:
+    """Whether a value given is short enough to quote in a one-line message."""
+    if isinstance(value, dict):
+        return False
+    return len(repr(value)) <= 80
 
 
 def build_config(

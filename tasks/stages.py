@@ -24,7 +24,7 @@ from gc_lib.rl.interface import CurriculumRequest, IterationReport, TrainingRequ
 from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import held_out_scenarios
-from gc_lib.rl.training import warm_start_checkpoint
+from gc_lib.rl.training import check_memory, warm_start_checkpoint
 from gc_lib.system.code_version import code_version
 from gc_lib.system.host import host_description
 from gc_lib.system.threads import single_core
@@ -84,6 +84,7 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
         manifest.code_versions, manifest.hosts, manifest.config = versions, hosts, config
         store.write_manifest(manifest)
     store.verify_checkpoint(manifest.last_epoch)
+    store.verify_held_out(config.test_set_size, config.validation_set_size)
     tracking.reopen_run(manifest.mlflow_run_id)
     if provenance:
         tracking.tag_provenance(manifest.mlflow_run_id, versions, hosts)
@@ -116,6 +117,7 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
     logger = get_run_logger()
     single_core()
     method = check(config)
+    check_memory(config)
     source = warm_start(config)  # checked against the config before anything is written
     store.root.mkdir(parents=True, exist_ok=True)
     store.write_test_set(held_out_scenarios(config.benchmark, config.test_set_size))

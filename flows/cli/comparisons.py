@@ -11,7 +11,13 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from pydantic import ValidationError
 
-from flows.cli.support import UsageError, fail, interruptible, parse_overrides
+from flows.cli.support import (
+    UsageError,
+    check_output_dir,
+    fail,
+    interruptible,
+    parse_overrides,
+)
 from flows.console import err, out
 from schemas.presets import ConfigError, format_validation_error
 
@@ -24,13 +30,20 @@ app = typer.Typer()
 
 
 def _read_spec(path: Path) -> dict[str, Any]:
-    """A comparison spec (TOML: the fields of `CompareConfig`)."""
+    """A comparison spec (TOML: the fields of `CompareConfig`); `UsageError` (one line) for a
+    file that is missing, a folder, unreadable, not text or not TOML."""
     import tomllib
 
     try:
         return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise UsageError(f"spec: {path} does not exist") from None
+    except IsADirectoryError:
+        raise UsageError(f"spec: {path} is a folder, not a TOML file") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"spec: {path} is not a text file (TOML is UTF-8 text)") from None
+    except OSError as error:
+        raise UsageError(f"spec: {path} cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:
         raise UsageError(f"spec: {path} is not valid TOML ({error})") from None
 
@@ -103,6 +116,8 @@ def compare(
         chosen = _seed_list(only_seeds) if only_seeds is not None else None
         configs = run_configs(spec, chosen)
         check_cluster(address)
+        if directory is not None:
+            check_output_dir("dir", directory)
     except ValidationError as error:
         raise fail(format_validation_error(error)) from None
     except (ConfigError, UsageError) as error:
@@ -191,6 +206,9 @@ def report(
     from gc_lib.results.run_store import RunDirError
 
     try:
+        check_output_dir("out", out_dir)  # before any record is read
+        if keep is not None:
+            check_output_dir("keep", keep)
         pairs: list[tuple[str, str]] = []
         seed_pairs: list[tuple[str, str]] = []
         note = ""

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from flows.cli.support import UsageError, check_choice, fail
+from flows.cli.support import UsageError, check_choice, check_output_file, fail
 from flows.console import err, evaluation_table, out, replay_table
 from schemas import BENCHMARK_IDS
 from schemas.naming import benchmark_of_model
@@ -115,6 +115,10 @@ def replay(
         genome = read_genome_file(genome_file, index)
         if render is not None and render.suffix.lower() != ".gif":
             raise UsageError(f"render: only .gif output is supported, got {render.name!r}")
+        if render is not None:
+            check_output_file("render", render)
+        if record is not None:
+            check_output_file("record", record)
         loaded = _load_policy(model_uri, checkpoint, genome.benchmark)
     except (GenomeFileError, *_policy_errors()) as error:
         raise fail(str(error)) from None

@@ -14,7 +14,14 @@ from typing import Annotated
 import typer
 from pydantic import ValidationError
 
-from flows.cli.support import UsageError, check_choice, fail, interruptible, parse_overrides
+from flows.cli.support import (
+    UsageError,
+    check_choice,
+    check_output_file,
+    fail,
+    interruptible,
+    parse_overrides,
+)
 from flows.console import out
 from gc_lib.methods.registry import configure
 from schemas.benchmark import BENCHMARK_IDS
@@ -195,6 +202,8 @@ def archive_show(
 
     if benchmark not in BENCHMARK_IDS:
         raise fail(f"benchmark: unknown benchmark {benchmark!r}")
+    if last < 0:
+        raise fail(f"last: {last} entries; give 0 or more")
     archive = load_archive(benchmark)
     kinds = Counter(e.kind for e in archive.entries)
     out.print(
@@ -227,6 +236,10 @@ def archive_export(
 
     if benchmark not in BENCHMARK_IDS:
         raise fail(f"benchmark: unknown benchmark {benchmark!r}")
+    try:
+        check_output_file("out", out_file)
+    except UsageError as error:
+        raise fail(str(error)) from None
     archive = load_archive(benchmark)
     if not archive.entries:
         raise fail(f"benchmark: the {benchmark} failure archive is empty")
@@ -248,7 +261,10 @@ def archive_add(
         raise fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
     if len(benchmarks) != 1:
         raise fail(f"run_dirs: runs of several benchmarks ({', '.join(sorted(benchmarks))})")
-    archive = add_runs(benchmarks.pop(), [str(d) for d in run_dirs])
+    try:
+        archive = add_runs(benchmarks.pop(), [str(d) for d in run_dirs])
+    except RunDirError as error:  # a damaged record: nothing is added
+        raise fail(str(error).replace("run_dir:", "run_dirs:", 1)) from None
     out.print(
         f"{archive.benchmark} failure archive: version {archive.version}, "
         f"{len(archive.entries)} scenarios",

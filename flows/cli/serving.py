@@ -41,6 +41,7 @@ def serve(
     try:
         overrides = parse_overrides(set_ or [])
         config = configure(benchmark, preset, method=method, seed=seed, overrides=overrides)
+        _check_timezone(timezone)  # also without --cron: a typo is a typo
         if cron is not None:
             from prefect.client.schemas.schedules import CronSchedule
 
@@ -64,4 +65,16 @@ def serve(
     if retrain:
         serve_deployment(retrain_deployment(request, name, cron, timezone))
     else:
-        serve_deployment(training_deployment(config, name, cron))
+        serve_deployment(training_deployment(config, name, cron, timezone))
+
+
+def _check_timezone(timezone: str) -> None:
+    """An IANA time zone name, else a `UsageError` naming the option."""
+    import zoneinfo
+
+    try:
+        zoneinfo.ZoneInfo(timezone)
+    except (zoneinfo.ZoneInfoNotFoundError, ValueError):
+        raise UsageError(
+            f"timezone: unknown time zone {timezone!r} (an IANA name, e.g. UTC or Europe/Berlin)"
+        ) from None

@@ -5,12 +5,15 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import typer
+from rich.markup import escape
 
 from flows.console import err
 
@@ -20,7 +23,10 @@ class UsageError(Exception):
 
 
 def fail(message: str) -> typer.Exit:
-    err.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    """Print ``message`` as the one error line (exit code 2). The message is printed as text:
+    what a user typed, e.g. a pattern ``^[a-z0-9][a-z0-9._+-]*$`` or a name ``[b]smoke[/b]``,
+    is never read as Rich markup."""
+    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
 
 
@@ -28,6 +34,38 @@ def check_choice(name: str, value: str, choices: tuple[str, ...] | list[str]) ->
     """``value`` is one of ``choices``, else a `UsageError` naming the option."""
     if value not in choices:
         raise UsageError(f"{name}: unknown {name} {value!r} (known: {', '.join(choices)})")
+
+
+def _nearest_existing(path: Path) -> Path:
+    for parent in [path, *path.parents]:
+        if parent.exists():
+            return parent
+    return Path(".")
+
+
+def check_output_dir(name: str, path: Path) -> None:
+    """``path`` can be (or already is) a directory this process writes into: a `UsageError`
+    naming the option, before any work, if it or a folder above it is a file, or the nearest
+    existing folder is not writable."""
+    existing = _nearest_existing(path)
+    if not existing.is_dir():
+        what = "is a file" if existing == path else f"lies under the file {existing}"
+        raise UsageError(f"{name}: {path} {what}, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UsageError(f"{name}: {existing} is not writable")
+
+
+def check_output_file(name: str, path: Path) -> None:
+    """``path`` can be written as a file: a `UsageError` naming the option, before any work,
+    if it is a folder, its folder does not exist (or is a file), or cannot be written."""
+    if path.is_dir():
+        raise UsageError(f"{name}: {path} is a folder; give a file name")
+    folder = path.parent
+    if not folder.is_dir():
+        missing = "is a file" if folder.exists() else "does not exist"
+        raise UsageError(f"{name}: the folder {folder} {missing}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"{name}: {folder} is not writable")
 
 
 def parse_overrides(pairs: list[str]) -> dict[str, Any]:

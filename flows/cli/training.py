@@ -8,9 +8,16 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from pydantic import ValidationError
+from rich.markup import escape
 
-from flows.cli.support import UsageError, fail, interruptible, parse_overrides
-from flows.console import print_summary
+from flows.cli.support import (
+    UsageError,
+    check_output_dir,
+    fail,
+    interruptible,
+    parse_overrides,
+)
+from flows.console import err, print_summary
 from gc_lib.methods.registry import configure, method_ids
 from schemas import BENCHMARK_IDS
 from schemas.config import RunConfig
@@ -31,6 +38,16 @@ def _check_warm_start(config: RunConfig) -> None:
     try:
         warm_start(config)
     except ValueError as error:  # PolicySourceError is one
+        raise UsageError(str(error)) from None
+
+
+def _check_memory(config: RunConfig) -> None:
+    """A replay buffer larger than the machine's memory, in one line before any work."""
+    from gc_lib.rl.training import check_memory
+
+    try:
+        check_memory(config)
+    except ValueError as error:
         raise UsageError(str(error)) from None
 
 
@@ -94,11 +111,14 @@ def train(
             if failure is not None:
                 overrides["env.failure"] = _parse_failure(failure)
         config = configure(benchmark, preset, method=method, seed=seed, overrides=overrides)
-        if run_dir is not None and (run_dir / "manifest.json").exists():
-            raise UsageError(
-                f"run_dir: {run_dir} already holds a run; use `gcurriculum resume {run_dir}`"
-            )
+        if run_dir is not None:
+            check_output_dir("run_dir", run_dir)
+            if (run_dir / "manifest.json").exists():
+                raise UsageError(
+                    f"run_dir: {run_dir} already holds a run; use `gcurriculum resume {run_dir}`"
+                )
         _check_environment(config)
+        _check_memory(config)
         _check_warm_start(config)
     except (ConfigError, UsageError) as error:
         raise fail(str(error)) from None
@@ -135,12 +155,28 @@ def _check_environment(config: RunConfig) -> None:
     except ValueError as error:
         raise UsageError(str(error)) from None
     space = env.action_space
-    env.close()
     if not isinstance(space, gym.spaces.Box):
+        env.close()
         raise UsageError(
             f"env_id: {config.benchmark} has a {type(space).__name__} action space; the base "
             f"algorithms ({config.agent.algorithm.upper()}, SAC / TD3) need a Box"
         )
+    if config.env.failure is None:  # the default rule: a failure is a terminated episode
+        from gc_lib.benchmarks.gym_env import terminated_episodes
+
+        probes = 4
+        if terminated_episodes(env, probes) == 0:
+            err.print(
+                f"[bold yellow]warning:[/] {escape(config.benchmark)} ended {probes} of {probes} "
+                "random-action episodes at its time limit, none by termination: with the "
+                "default failure rule (an episode fails when the environment terminates it) "
+                "it may never fail, and every failure rate would read 0 %. Say what a failure "
+                "is: --failure return_below=R, --failure info=KEY, --failure "
+                "function=module:fn, or --failure terminated,timeout=failure",
+                highlight=False,
+                soft_wrap=True,
+            )
+    env.close()
 
 
 @app.command()
@@ -183,6 +219,7 @@ def resume(
             roll_back(run_dir, from_epoch)
         else:
             store.verify_checkpoint(manifest.last_epoch)
+        store.verify_held_out(config.test_set_size, config.validation_set_size)
     except (RunDirError, CheckpointError, RollbackError, UsageError) as error:
         raise fail(str(error)) from None
     except RunDirBusy as error:

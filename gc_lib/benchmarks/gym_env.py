@@ -23,6 +23,7 @@ and the environment.
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -38,6 +39,9 @@ from schemas import Genome
 from schemas.config import FailureSpec
 
 FailureFunction = Callable[..., bool]
+PREDICATE_ARGUMENTS = ("info", "episode_return", "terminated", "truncated", "length")
+"""The keyword arguments a failure function is called with at the end of each episode (it
+may take ``**kwargs`` for those it does not use)."""
 
 
 def import_user_module(name: str) -> ModuleType:
@@ -66,6 +70,16 @@ def load_function(path: str) -> FailureFunction:
         raise ValueError(f"env.failure.function: cannot import {path} ({error})") from None
     if not callable(function):
         raise ValueError(f"env.failure.function: {path} is not callable")
+    try:
+        inspect.signature(function).bind(**{name: None for name in PREDICATE_ARGUMENTS})
+    except TypeError as error:
+        wanted = ", ".join(PREDICATE_ARGUMENTS)
+        raise ValueError(
+            f"env.failure.function: {path} cannot be called as a failure predicate with the "
+            f"keyword arguments {wanted} ({error})"
+        ) from None
+    except ValueError:  # a builtin without a signature: called as it is
+        pass
     return function
 
 
@@ -181,3 +195,26 @@ class GymScenarioEnv(gym.Wrapper):
     def recorded_genome(self) -> Genome:
         """The realised scenario so far: one gene per draw, replaying exactly."""
         return self.genome.with_genes(self.tape.recorded())
+
+
+def terminated_episodes(env: gym.Env, episodes: int = 4, seed: int = 0) -> int:
+    """How many of ``episodes`` episodes of uniformly random actions the environment ended by
+    termination (the rest by its time limit): 0 says that the default failure rule
+    ("terminated") may never see a failure in it, e.g. Pendulum, which only times out.
+
+    Args:
+        env: The environment, with a time limit (a gymnasium environment's own, or
+            ``env.max_episode_steps``), so that every episode ends.
+        episodes: Episodes to play.
+        seed: Seeds the resets and the action space's sampling.
+    """
+    env.action_space.seed(seed)
+    ended = 0
+    for episode in range(episodes):
+        env.reset(seed=seed + episode)
+        while True:
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                ended += int(terminated)
+                break
+    return ended

@@ -171,7 +171,17 @@ class RunStore:
         return path
 
     def read_curriculum(self, epoch: int) -> Curriculum:
-        return Curriculum.load(self.curriculum_path(epoch))
+        """Epoch ``epoch``'s curriculum; `RunDirError` (one line, naming the file) if it is
+        missing or unreadable."""
+        path = self.curriculum_path(epoch)
+        try:
+            return Curriculum.load(path)
+        except FileNotFoundError:
+            raise RunDirError(f"run_dir: {path} is missing") from None
+        except ValidationError as error:
+            raise RunDirError(f"run_dir: {path}: {format_validation_error(error)}") from None
+        except (OSError, ValueError) as error:
+            raise RunDirError(f"run_dir: {path} cannot be read ({error})") from None
 
     def search_state_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / "search_state.json"
@@ -307,6 +317,29 @@ class RunStore:
         committed = [0, *(r.epoch for r in self.read_manifest().epochs)]
         return [e for e in committed if self.has_buffers(e)]
 
+    def verify_held_out(self, test_size: int, validation_size: int) -> None:
+        """The test set (and, with ``validation_size``, the validation set) are there and whole,
+        as every resumed epoch's evaluation needs them: `RunDirError` naming the file, before
+        any training (a resumed epoch would otherwise train, then fail to evaluate)."""
+        wanted = [(self.test_set_path, test_size)]
+        if validation_size:
+            wanted.append((self.validation_set_path, validation_size))
+        for path, size in wanted:
+            try:
+                genomes = read_genomes(path)
+            except FileNotFoundError:
+                raise RunDirError(
+                    f"run_dir: {path} is missing: the run's held-out scenarios cannot be "
+                    "replaced without changing its results; restore it from a copy of the run"
+                ) from None
+            except (OSError, ValueError) as error:
+                reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+                raise RunDirError(f"run_dir: {path} cannot be read ({reason})") from None
+            if len(genomes) != size:
+                raise RunDirError(
+                    f"run_dir: {path} holds {len(genomes)} scenarios, not the run's set"
+                )
+
     def verify_checkpoint(self, epoch: int) -> None:
         """Load ``epoch``'s checkpoint files (policies and replay buffers) once; a file that
         fails raises `CheckpointError` naming it and the epochs to roll back to."""
@@ -345,7 +378,10 @@ class RunStore:
         committed = [0, *(r.epoch for r in manifest.epochs)]
         reachable = self.reachable_epochs()
         if epoch not in committed:
-            raise RollbackError(f"from_epoch: epoch {epoch} is not committed in {self.root}")
+            raise RollbackError(
+                f"from_epoch: epoch {epoch} is not committed in {self.root}; it can roll back "
+                f"to epoch {', '.join(map(str, reachable))}"
+            )
         if epoch not in reachable:
             raise RollbackError(
                 f"from_epoch: epoch {epoch}'s replay buffer was pruned; {self.root} can roll "

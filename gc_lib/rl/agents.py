@@ -102,9 +102,10 @@ def load_policy_file(path: Path) -> OffPolicyAlgorithm:
     backend_id, algorithm = zip_identity(path)
     try:
         return backend(backend_id).algorithm(algorithm).load(path, device="cpu")
-    except (KeyError, ValueError, RuntimeError, AttributeError) as error:
+    except Exception as error:  # a garbled file fails anywhere in SB3's loader: one line
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ValueError(
-            f"{path} is not a loadable {backend_id} {algorithm} policy: {error}"
+            f"{path} is not a loadable {backend_id} {algorithm} policy: {reason}"
         ) from None
 
 

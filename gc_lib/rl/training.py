@@ -42,6 +42,7 @@ from gc_lib.rl.policies import Policy
 from gc_lib.rl.recent_replay import recent_replay
 from gc_lib.rl.scenarios import ScenarioSampler
 from gc_lib.rl.schedules import RandomSchedule, ScenarioSchedule, ScheduledScenarios
+from gc_lib.system.host import memory_bytes
 from schemas.config import RunConfig
 from schemas.results import TrainStats
 
@@ -140,6 +141,32 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
             f"{spaces[0]} and {spaces[1]}"
         )
     return source
+
+
+def replay_bytes(config: RunConfig, env: gym.Env) -> int:
+    """The bytes of the replay buffer SB3 (and SBX) allocate for the run's agent on ``env``:
+    per transition, its observation and the next one, its action, and reward, done and
+    timeout flags, each float32, times ``agent.buffer_size``."""
+    observation = int(np.prod(env.observation_space.shape))
+    action = int(np.prod(env.action_space.shape))
+    return config.agent.buffer_size * 4 * (2 * observation + action + 3)
+
+
+def check_memory(config: RunConfig) -> None:
+    """ValueError (one line, naming ``agent.buffer_size`` and what fits) if the run's replay
+    buffer would take more than the machine's memory: a buffer is allocated at once, so a
+    size too large fails with a MemoryError after the run directory is made."""
+    env = make_env(config.benchmark, **env_kwargs(config))
+    needed = replay_bytes(config, env)
+    per_transition = needed // config.agent.buffer_size
+    env.close()
+    available = memory_bytes()
+    if needed > available:
+        raise ValueError(
+            f"agent.buffer_size: {config.agent.buffer_size} transitions of {config.benchmark} "
+            f"take {needed / 2**30:.1f} GiB; this machine has {available / 2**30:.1f} GiB "
+            f"(at most {available // per_transition} transitions)"
+        )
 
 
 def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> str:

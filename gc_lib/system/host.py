@@ -8,6 +8,7 @@ restart can repeat it."""
 from __future__ import annotations
 
 import importlib.metadata
+import os
 import platform
 from pathlib import Path
 
@@ -61,3 +62,8 @@ def _libraries() -> list[str]:
         except importlib.metadata.PackageNotFoundError:
             continue
     return found
+
+
+def memory_bytes() -> int:
+    """The machine's physical memory (what a replay buffer may take at most)."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")

@@ -87,6 +87,45 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["train", "--failure", "terminated"], "failure: only with --env-id"),
         (["train", "--env-id", "Pendulum-v1", "--method", "spdl"], "method: spdl needs a fixed"),
         (["train", "--env-id", "Pendulum-v1", "--preset", "paper"], "preset: unknown preset"),
+        # strict numbers, ordered ranges, bounds that allocate
+        (["train", "--set", "epochs=true"], "epochs: expected a number, got the boolean true"),
+        (["train", "--set", 'agent.batch_size="64"'], "agent.batch_size: expected a number, got"),
+        (
+            ["train", "--set", "ga.min_iterations=50", "--set", "ga.max_iterations=3"],
+            "ga.min_iterations: 50 is more than max_iterations (3)",
+        ),
+        (
+            ["train", "--set", "baselines.poet_reward_range=[300, 100]"],
+            "baselines.poet_reward_range: the lower bound 300 must be below the upper 100",
+        ),
+        (["train", "--set", "agent.buffer_size=1e12"], "agent.buffer_size: 1000000000000 trans"),
+        (["train", "--set", "test_set_size=1e9"], "test_set_size: Input should be less than or"),
+        (["train", "--set", "agent.colour=red"], "agent.colour: unknown field (known: algorithm,"),
+        # output paths checked before any work
+        (["train", "--run-dir", "afile"], "run_dir: afile is a file, not a folder"),
+        (["train", "--run-dir", "afile/run"], "run_dir: afile/run lies under the file afile"),
+        (
+            ["replay", "ok.json", "--checkpoint", "x.zip", "--record", "nowhere/r.json"],
+            "record: the folder nowhere does not exist",
+        ),
+        (["report", "--spec", "spec2.toml", "--records", "adir", "--out", "afile"], "out: afile"),
+        # spec files: a folder, a binary file, a value of the wrong type
+        (["compare", "--spec", "adir"], "spec: adir is a folder, not a TOML file"),
+        (["compare", "--spec", "binary.toml"], "spec: binary.toml is not a text file"),
+        (["compare", "--spec", "seeds.toml"], "seeds: expected a number, got the text '3'"),
+        (["compare", "--spec", "overrides.toml"], "overrides: expected a table of dotted keys"),
+        # schedules, archive listings and failure rules
+        (["serve", "--timezone", "Mars/Olympus"], "timezone: unknown time zone 'Mars/Olympus'"),
+        (["archive", "show", "--last", "-1"], "last: -1 entries; give 0 or more"),
+        (["train", "--env-id", "Pendulum-v1", "--failure", ","], "failure: ',' names no rule"),
+        (
+            ["train", "--env-id", "Pendulum-v1", "--failure", "function=os:getcwd"],
+            "env.failure.function: os:getcwd cannot be called as a failure predicate",
+        ),
+        (["replay", "empty.json", "--checkpoint", "x.zip"], "empty.json is a curriculum of no"),
+        # what a user typed is printed as text, never read as markup
+        (["train", "--preset", "[b]smoke[/b]"], "preset: unknown preset '[b]smoke[/b]'"),
+        (["train", "--set", "label=A B"], "label: String should match pattern '^[a-z0-9][a-z0-9._"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(
@@ -101,6 +140,14 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(
     (tmp_path / "broken").mkdir()
     (tmp_path / "broken" / "manifest.json").write_text('{"config": {"benchmark": "lunar')
     (tmp_path / "adir").mkdir()
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "binary.toml").write_bytes(bytes(range(128, 256)))
+    (tmp_path / "seeds.toml").write_text('benchmark = "lunar-lander"\nseeds = "3"\n')
+    (tmp_path / "overrides.toml").write_text('benchmark = "lunar-lander"\noverrides = "x"\n')
+    (tmp_path / "spec2.toml").write_text('benchmark = "lunar-lander"\nmethods = ["gc"]\n')
+    (tmp_path / "empty.json").write_text(
+        '{"benchmark": "lunar-lander", "epoch": 1, "method": "gc", "genomes": []}'
+    )
     (tmp_path / "spec.toml").write_text(
         'preset = "smoke"\nmethods = ["base"]\n[[variants]]\nlabel = "gc-x"\nmethod = "gc"\n'
         'overrides = { "ga.random_share" = 1.0 }\n'

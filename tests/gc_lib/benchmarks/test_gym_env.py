@@ -142,5 +142,9 @@ def test_failure_syntax_of_the_command_line() -> None:
     assert FailureSpec.parse("terminated") == FailureSpec()
     with pytest.raises(ValueError, match="unknown part 'below=3'"):
         FailureSpec.parse("below=3")
+    with pytest.raises(ValueError, match=r"^',' names no rule \(give one of terminated"):
+        FailureSpec.parse(",")
+    with pytest.raises(ValueError, match=r"^return_below: 'low' is not a number$"):
+        FailureSpec.parse("return_below=low")
     with pytest.raises(ValueError, match="needs threshold"):
         FailureSpec(kind="return_below")
