@@ -479,3 +479,27 @@ def test_report_tabulates_existing_runs(trained_run) -> None:
     assert f"| gc | {row}" in text and f"| gc-again | {row}" in text
     # listed runs: every row against the first over seeds (one run each, the same one)
     assert "| gc-again − gc | final | 1 / 1 |" in text and "| +0.00 — | — | 1 | 1.00 |" in text
+
+
+def test_an_environment_that_cannot_fail_is_warned_about_before_any_work(
+    tmp_path, monkeypatch
+) -> None:
+    """Pendulum without --failure: the warning names the --failure forms, before the first
+    refusal (here, a replay buffer too large) and before anything is written."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("COLUMNS", "400")
+    args = ["train", "--env-id", "Pendulum-v1", "--preset", "smoke"]
+    result = CliRunner().invoke(app, [*args, "--set", "agent.buffer_size=1e12"])
+    assert result.exit_code == 2
+    warning, error = [line for line in result.stderr.splitlines() if line.strip()]
+    assert warning.startswith("warning: Pendulum-v1 ended 4 of 4 random-action episodes at")
+    assert (
+        "--failure return_below=R" in warning and "--failure terminated,timeout=failure" in warning
+    )
+    assert error.startswith("error: agent.buffer_size:")
+    assert list(tmp_path.iterdir()) == []
+    quiet = CliRunner().invoke(
+        app, [*args, "--failure", "return_below=-400", "--set", "agent.buffer_size=1e12"]
+    )
+    lines = [line for line in quiet.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: agent.buffer_size:")

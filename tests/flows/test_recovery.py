@@ -82,3 +82,20 @@ def test_resume_from_another_directory_logs_to_the_runs_own_store(mlflow_store: 
     client = MlflowClient(f"sqlite:///{mlflow_store / 'mlflow.db'}")
     history = client.get_metric_history(manifest.mlflow_run_id, M.FAILURE_RATE)
     assert sorted(m.step for m in history) == [1, 2]
+
+
+def test_resume_refuses_a_run_whose_test_set_is_missing_before_training(
+    mlflow_store: Path,
+) -> None:
+    config = build_config("lunar-lander", "smoke", method="base", overrides={"epochs": 1})
+    genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
+    store = RunStore(mlflow_store / "run")
+    store.test_set_path.unlink()
+    result = run_cli("resume", "run", "--epochs", "2", cwd=mlflow_store)
+    assert result.returncode == 2
+    assert _errors(result) == [
+        "error: run_dir: run/test_set.json is missing: the run's held-out scenarios cannot be "
+        "replaced without changing its results; restore it from a copy of the run"
+    ]
+    assert not store.epoch_dir(2).exists()  # no epoch was trained
+    assert [r.epoch for r in store.read_manifest().epochs] == [1]

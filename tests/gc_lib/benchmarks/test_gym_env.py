@@ -148,3 +148,12 @@ def test_failure_syntax_of_the_command_line() -> None:
         FailureSpec.parse("return_below=low")
     with pytest.raises(ValueError, match="needs threshold"):
         FailureSpec(kind="return_below")
+
+
+def test_an_environment_that_only_times_out_is_told_apart() -> None:
+    """Pendulum never terminates (the default failure rule can never fire); the inverted
+    pendulum falls within a few random steps."""
+    from gc_lib.benchmarks.gym_env import terminated_episodes
+
+    assert terminated_episodes(gym.make("Pendulum-v1"), 3) == 0
+    assert terminated_episodes(gym.make("InvertedPendulum-v5"), 3) == 3

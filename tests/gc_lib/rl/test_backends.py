@@ -101,3 +101,28 @@ def test_sbx_exploration_is_seeded_and_keyed_by_the_policy() -> None:
     assert first.shape == (4, 2) and np.all(np.abs(first) <= 1)
     single = model.predict(obs[0], deterministic=False)[0]
     assert single.shape == (2,)
+
+
+def test_a_policy_zip_with_garbled_fields_is_refused_in_one_line(tmp_path: Path) -> None:
+    """A zip whose records SB3 cannot read (here: the spaces' serialized fields overwritten)
+    is a ValueError naming the file, whatever SB3's loader raises deep inside."""
+    import json
+    import zipfile
+
+    config = build_config("lunar-lander", "smoke", overrides={"agent.backend": "sb3"})
+    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("lunar-lander")]), seed=0)
+    save_checkpoint(model, tmp_path, with_buffer=False)
+    good, bad = tmp_path / "policy.zip", tmp_path / "garbled.zip"
+    with zipfile.ZipFile(good) as source, zipfile.ZipFile(bad, "w") as target:
+        for item in source.infolist():
+            content = source.read(item)
+            if item.filename == "data":
+                data = json.loads(content)
+                for key in ("observation_space", "action_space", "policy_kwargs"):
+                    data[key][":serialized:"] = "bm90IGEgcGlja2xl"  # "not a pickle"
+                content = json.dumps(data).encode()
+            if item.filename == "policy.pth":
+                content = b"\x00" * 64
+            target.writestr(item, content)
+    with pytest.raises(ValueError, match=r"garbled.zip is not a loadable sb3 sac policy: "):
+        load_policy_file(bad)
