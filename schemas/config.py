@@ -225,7 +225,10 @@ class GAConfig(_Strict):
         100, ge=1, le=MAX_SCENARIOS, description="M_pop: genomes evaluated per iteration."
     )
     curriculum_size: Int = Field(
-        100, ge=1, le=MAX_SCENARIOS, description="M_train: failures collected before training."
+        100,
+        ge=1,
+        le=MAX_SCENARIOS,
+        description="M_train: failures collected before training starts.",
     )
     mutation_prob: Real = Field(
         0.1, ge=0, le=1, description="p_mu: chance each offspring is crossed with a random genome."
