@@ -16,6 +16,7 @@ import numpy as np
 from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.run_store import RunDirError, RunStore
+from gc_lib.rl.actor_file import ACTOR_FILE, load_actor
 from gc_lib.rl.agents import POLICY_FILE, load_policy_file
 from gc_lib.rl.policies import Policy, SB3Policy, act
 from gc_lib.rl.training import warm_start_source
@@ -101,20 +102,36 @@ def warm_start(config: RunConfig) -> WarmStart | None:
 
 
 def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPolicy:
-    """The policy of a run directory (its validation-selected epoch), an epoch directory or a
-    policy file; ``benchmark`` overrides the run's."""
+    """The policy of a run directory or of a run's record (its validation-selected epoch), of
+    an epoch directory of either, or of a policy file; ``benchmark`` overrides the run's. A
+    record's epoch holds its policy's actor alone (``actor.npz``, `gc_lib.rl.actor_file`),
+    loaded into an agent of its run's config: it plays as the policy it was taken from."""
     options: dict[str, Any] = {}
-    if checkpoint.is_dir() and (checkpoint / "manifest.json").exists():
-        store = RunStore(checkpoint)
-        try:
+    config: RunConfig | None = None
+    directory: Path | None = checkpoint if checkpoint.is_dir() else None
+    try:
+        if directory is not None and RunStore(directory).exists():
+            store = RunStore(directory)
             manifest = store.read_manifest()
-        except RunDirError as error:
-            raise PolicySourceError(f"checkpoint: {error}") from None
-        benchmark = benchmark or manifest.config.benchmark
-        options = env_kwargs(manifest.config)
-        checkpoint = store.policy_path(manifest.selected_epoch if manifest.epochs else 0)
-    elif checkpoint.is_dir():
-        checkpoint = checkpoint / POLICY_FILE
+            config = manifest.config
+            directory = store.epoch_dir(manifest.selected_epoch if manifest.epochs else 0)
+        elif directory is not None and (owner := RunStore.holding(directory)) is not None:
+            config = owner[0].read_manifest().config
+    except RunDirError as error:
+        raise PolicySourceError(f"checkpoint: {error}") from None
+    if config is not None:
+        benchmark = benchmark or config.benchmark
+        options = env_kwargs(config)
+    if directory is not None:
+        actor = directory / ACTOR_FILE
+        if not (directory / POLICY_FILE).exists() and actor.exists() and config is not None:
+            env = make_env(config.benchmark, **options)
+            try:
+                model = load_actor(config.agent, actor, env)
+            except ValueError as error:
+                raise PolicySourceError(f"checkpoint: {error}") from None
+            return LoadedPolicy(SB3Policy(model), benchmark, options)
+        checkpoint = directory / POLICY_FILE
     if not checkpoint.exists():
         raise PolicySourceError(f"checkpoint: {checkpoint} does not exist")
     try:

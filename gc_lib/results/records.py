@@ -23,6 +23,8 @@ from pathlib import Path
 
 from gc_lib.results.reporting import epochs_markdown
 from gc_lib.results.run_store import RunDirError, RunStore
+from gc_lib.rl.actor_file import save_actor
+from gc_lib.rl.agents import load_agent
 from schemas.config import RunConfig
 from schemas.results import RunSummary
 
@@ -213,4 +215,25 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
                 if source.exists():
                     path(kept, record.epoch).parent.mkdir(parents=True, exist_ok=True)
                     shutil.copyfile(source, path(kept, record.epoch))
+        keep_actors(store, kept)
     return behind
+
+
+def keep_actors(store: RunStore, kept: RunStore) -> list[int]:
+    """The actors of the run's last and validation-selected epochs' policies, written into
+    the record ``kept`` (`gc_lib.rl.actor_file`: a fraction of a checkpoint's size, playing
+    exactly as it), where the run directory still holds those checkpoints; the epochs kept.
+    ``gcurriculum evaluate --checkpoint RECORD`` then scores the selected one, ``RECORD/epochs/
+    NNNN`` either."""
+    manifest = kept.read_manifest()
+    if not manifest.epochs:
+        return []
+    written = []
+    for epoch in sorted({manifest.last_epoch, manifest.selected_epoch}):
+        if not store.policy_path(epoch).exists():
+            continue  # a record pooled without its run directory: nothing to take
+        model = load_agent(manifest.config.agent, store.epoch_dir(epoch))
+        kept.epoch_dir(epoch).mkdir(parents=True, exist_ok=True)
+        save_actor(model, manifest.config.agent, kept.actor_path(epoch))
+        written.append(epoch)
+    return written

@@ -39,6 +39,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from gc_lib.rl.actor_file import ACTOR_FILE
 from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, POLICY_FILE
 from gc_lib.system.durable import write_atomic
 from schemas import Curriculum, Genome
@@ -115,6 +116,10 @@ class RunStore:
 
     def policy_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / POLICY_FILE
+
+    def actor_path(self, epoch: int) -> Path:
+        """Where a record keeps the actor of ``epoch``'s policy (`gc_lib.rl.actor_file`)."""
+        return self.epoch_dir(epoch) / ACTOR_FILE
 
     @contextmanager
     def lock(self, wait: bool = False) -> Iterator[None]:
