@@ -32,10 +32,10 @@ import json
 import pickle
 import shutil
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
@@ -53,6 +53,8 @@ from schemas.results import (
     SearchStats,
     TrainStats,
 )
+
+_Loaded = TypeVar("_Loaded")
 
 KEPT_BUFFERS = 2
 """Committed epochs whose replay buffers are kept: the newest (resume) and the one before it
@@ -82,6 +84,19 @@ def write_genomes(path: Path, genomes: list[Genome]) -> None:
 
 def read_genomes(path: Path) -> list[Genome]:
     return [Genome.model_validate_json(line) for line in path.read_text().splitlines() if line]
+
+
+def _read_record(path: Path, load: Callable[[Path], _Loaded], missing: str) -> _Loaded:
+    """``load(path)``, or `RunDirError` in one line: ``missing`` if there is no such file, else
+    the file's name and why it cannot be read (not JSON, not the record, unreadable)."""
+    try:
+        return load(path)
+    except FileNotFoundError:
+        raise RunDirError(missing) from None
+    except ValidationError as error:
+        raise RunDirError(f"{path}: {format_validation_error(error)}") from None
+    except (OSError, ValueError) as error:  # UnicodeDecodeError is one
+        raise RunDirError(f"{path}: cannot be read ({error})") from None
 
 
 class RunStore:
@@ -154,15 +169,8 @@ class RunStore:
 
     def read_manifest(self) -> RunManifest:
         """The manifest; `RunDirError` (one line, naming the file) if missing or unreadable."""
-        path = self.manifest_path
-        try:
-            return RunManifest.load(path)
-        except FileNotFoundError:
-            raise RunDirError(f"run_dir: no manifest.json in {self.root}") from None
-        except ValidationError as error:
-            raise RunDirError(f"{path}: {format_validation_error(error)}") from None
-        except (OSError, UnicodeDecodeError) as error:
-            raise RunDirError(f"{path}: cannot be read ({error})") from None
+        missing = f"run_dir: no manifest.json in {self.root}"
+        return _read_record(self.manifest_path, RunManifest.load, missing)
 
     def write_manifest(self, manifest: RunManifest) -> None:
         write_atomic(self.manifest_path, manifest.model_dump_json(indent=2))
@@ -179,14 +187,7 @@ class RunStore:
         """Epoch ``epoch``'s curriculum; `RunDirError` (one line, naming the file) if it is
         missing or unreadable."""
         path = self.curriculum_path(epoch)
-        try:
-            return Curriculum.load(path)
-        except FileNotFoundError:
-            raise RunDirError(f"run_dir: {path} is missing") from None
-        except ValidationError as error:
-            raise RunDirError(f"run_dir: {path}: {format_validation_error(error)}") from None
-        except (OSError, ValueError) as error:
-            raise RunDirError(f"run_dir: {path} cannot be read ({error})") from None
+        return _read_record(path, Curriculum.load, f"run_dir: {path} is missing")
 
     def search_state_path(self, epoch: int) -> Path:
         return self.epoch_dir(epoch) / "search_state.json"
