@@ -110,8 +110,7 @@ def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPol
     config: RunConfig | None = None
     directory: Path | None = checkpoint if checkpoint.is_dir() else None
     try:
-        if directory is not None and RunStore(directory).exists():
-            store = RunStore(directory)
+        if directory is not None and (store := RunStore(directory)).exists():
             manifest = store.read_manifest()
             config = manifest.config
             directory = store.epoch_dir(manifest.selected_epoch if manifest.epochs else 0)

@@ -219,21 +219,18 @@ def keep_records(runs: Iterable[RunSummary], target: Path, *, curricula: bool = 
     return behind
 
 
-def keep_actors(store: RunStore, kept: RunStore) -> list[int]:
+def keep_actors(store: RunStore, kept: RunStore) -> None:
     """The actors of the run's last and validation-selected epochs' policies, written into
     the record ``kept`` (`gc_lib.rl.actor_file`: a fraction of a checkpoint's size, playing
-    exactly as it), where the run directory still holds those checkpoints; the epochs kept.
+    exactly as it), where the run directory still holds those checkpoints.
     ``gcurriculum evaluate --checkpoint RECORD`` then scores the selected one, ``RECORD/epochs/
     NNNN`` either."""
     manifest = kept.read_manifest()
     if not manifest.epochs:
-        return []
-    written = []
+        return
     for epoch in sorted({manifest.last_epoch, manifest.selected_epoch}):
         if not store.policy_path(epoch).exists():
             continue  # a record pooled without its run directory: nothing to take
         model = load_agent(manifest.config.agent, store.epoch_dir(epoch))
         kept.epoch_dir(epoch).mkdir(parents=True, exist_ok=True)
         save_actor(model, manifest.config.agent, kept.actor_path(epoch))
-        written.append(epoch)
-    return written

@@ -10,6 +10,7 @@ than one agent build on these pieces (`gc_lib.baselines.adversarial_training`,
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from collections.abc import Callable, Iterator
@@ -24,7 +25,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks import make_env
-from gc_lib.benchmarks.options import env_kwargs
+from gc_lib.benchmarks.options import env_kwargs, env_kwargs_of_record, env_record
 from gc_lib.benchmarks.registry import controller
 from gc_lib.genome.seeding import agent_seed, stream
 from gc_lib.rl.agents import (
@@ -131,9 +132,7 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
             f"agent.net_arch is {layers} (set agent.net_arch={json.dumps(trained.net_arch)} "
             "to start from it)"
         )
-    env = make_env(config.benchmark, **env_kwargs(config))
-    spaces = (env.observation_space.shape, env.action_space.shape)
-    env.close()
+    spaces = space_shapes(config)
     if (trained.observation_shape, trained.action_shape) != spaces:
         raise ValueError(
             f"init_from: {policy} acts on observations of shape {trained.observation_shape} "
@@ -143,29 +142,43 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
     return source
 
 
-def replay_bytes(config: RunConfig, env: gym.Env) -> int:
-    """The bytes of the replay buffer SB3 (and SBX) allocate for the run's agent on ``env``:
-    per transition, its observation and the next one, its action, and reward, done and
-    timeout flags, each float32, times ``agent.buffer_size``."""
-    observation = int(np.prod(env.observation_space.shape))
-    action = int(np.prod(env.action_space.shape))
-    return config.agent.buffer_size * 4 * (2 * observation + action + 3)
+def space_shapes(config: RunConfig) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The run's observation and action shapes, from one environment made once per process
+    for each benchmark and environment options (the checks before a run all ask)."""
+    return _space_shapes(config.benchmark, json.dumps(env_record(config), sort_keys=True))
+
+
+@functools.cache
+def _space_shapes(benchmark: str, options: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    env = make_env(benchmark, **env_kwargs_of_record(json.loads(options)))
+    try:
+        return env.observation_space.shape, env.action_space.shape
+    finally:
+        env.close()
+
+
+def replay_bytes(config: RunConfig) -> int:
+    """The bytes of the replay buffer SB3 (and SBX) allocate for the run's agent: per
+    transition, its observation and the next one, its action, and reward, done and timeout
+    flags, each float32, times ``agent.buffer_size``."""
+    return config.agent.buffer_size * _transition_bytes(config)
+
+
+def _transition_bytes(config: RunConfig) -> int:
+    observation, action = (int(np.prod(shape)) for shape in space_shapes(config))
+    return 4 * (2 * observation + action + 3)
 
 
 def check_memory(config: RunConfig) -> None:
     """ValueError (one line, naming ``agent.buffer_size`` and what fits) if the run's replay
     buffer would take more than the machine's memory: a buffer is allocated at once, so a
     size too large fails with a MemoryError after the run directory is made."""
-    env = make_env(config.benchmark, **env_kwargs(config))
-    needed = replay_bytes(config, env)
-    per_transition = needed // config.agent.buffer_size
-    env.close()
-    available = memory_bytes()
+    needed, available = replay_bytes(config), memory_bytes()
     if needed > available:
         raise ValueError(
             f"agent.buffer_size: {config.agent.buffer_size} transitions of {config.benchmark} "
             f"take {needed / 2**30:.1f} GiB; this machine has {available / 2**30:.1f} GiB "
-            f"(at most {available // per_transition} transitions)"
+            f"(at most {available // _transition_bytes(config)} transitions)"
         )
 
 
