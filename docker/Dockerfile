@@ -13,6 +13,9 @@ COPY gc_lib gc_lib
 COPY schemas schemas
 COPY tasks tasks
 COPY flows flows
+COPY gcurriculum gcurriculum
+COPY stack stack
+COPY experiments experiments
 RUN pip install --no-cache-dir ".[stack]"
 USER gcurriculum
 WORKDIR /home/gcurriculum

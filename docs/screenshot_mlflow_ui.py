@@ -43,7 +43,7 @@ def main() -> None:
         env = {**os.environ, "MLFLOW_TRACKING_URI": store, "PYTHONPATH": str(ROOT)}
         for method in ("gc", "base"):
             subprocess.run(
-                [sys.executable, "-m", "flows.cli", "train", "--preset", "smoke", "--method",
+                [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--method",
                  method, "--set", "epochs=3", "--no-register"],
                 cwd=tmp, env=env, check=True, capture_output=True,
             )  # fmt: skip

@@ -117,7 +117,7 @@ LOCAL_CLUSTER_SETTINGS: Mapping[str, object] = {
     "distributed.worker.memory.monitor-interval": "1s",
 }
 """Dask settings of a local cluster: diagnostics nobody sees here, which on two cores cost the
-runs CPU (measured with ``benchmarks/dask_overhead.py``)."""
+runs CPU (measured with ``perf/dask_overhead.py``)."""
 
 
 @contextmanager

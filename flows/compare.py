@@ -13,16 +13,17 @@ MLflow tracking server): a run another process is training is waited for, then r
 from __future__ import annotations
 
 import os
-from collections.abc import Collection
 from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
-from typing import Any
 
 from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
 from prefect.cache_policies import NO_CACHE
 
+from experiments.design import run_configs
+from experiments.report import write_comparison
+from experiments.store import ExperimentStore
 from flows.cluster import (
     check_cluster,
     check_shared_directory,
@@ -33,97 +34,14 @@ from flows.cluster import (
     workers_share_this_api,
 )
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.methods.registry import configure, get_method
-from gc_lib.results.comparison_report import write_comparison
+from gc_lib.methods.registry import get_method
 from gc_lib.results.run_store import RunDirBusy, RunStore
 from schemas.benchmark import slug
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import artifact_key
-from schemas.presets import ConfigError
 from schemas.results import ComparisonSummary, FailedRun, RunSummary
 from tasks import tracking
 from tasks.tracking_server import serving
-
-
-def comparison_spec(
-    spec: dict[str, Any] | None,
-    *,
-    benchmark: str | None = None,
-    methods: list[str] | None = None,
-    seeds: int | None = None,
-    preset: str | None = None,
-    overrides: dict[str, Any] | None = None,
-) -> CompareConfig:
-    """A comparison from a spec file's fields (None: no file) and the command line's options,
-    which override the file. Without a file the rows are ``gc`` and ``base``; the benchmark
-    defaults to lunar-lander. Pydantic's ValidationError for a bad field."""
-    fields: dict[str, Any] = dict(spec or {})
-    fields.setdefault("benchmark", "lunar-lander")
-    if spec is None:
-        fields["methods"] = ["gc", "base"]
-    given = {"benchmark": benchmark, "seeds": seeds, "preset": preset, "methods": methods}
-    fields.update({k: v for k, v in given.items() if v is not None})
-    given_overrides = fields.get("overrides", {})
-    if not isinstance(given_overrides, dict):
-        raise ConfigError(
-            f"overrides: expected a table of dotted keys (e.g. [overrides] with "
-            f'"ga.mutation_prob" = 0.2), got {given_overrides!r}'
-        )
-    fields["overrides"] = {**given_overrides, **(overrides or {})}
-    return CompareConfig.model_validate(fields)
-
-
-def run_configs(
-    compare: CompareConfig, only_seeds: Collection[int] | None = None
-) -> list[RunConfig]:
-    """Every run of the comparison, seed by seed, validated (`ConfigError` names the field);
-    with ``only_seeds``, only the runs of those seeds (each must be one of the grid's)."""
-    rows = compare.rows()
-    all_seeds = compare.grid_seeds()
-    outside = sorted(set(only_seeds or ()) - set(all_seeds))
-    if only_seeds is not None and not only_seeds:
-        raise ConfigError("only_seeds: no seed given")
-    if outside:
-        raise ConfigError(
-            f"only_seeds: seed {outside[0]} is not in the comparison "
-            f"(its seeds are {_seed_span(all_seeds)})"
-        )
-    configs = []
-    for seed in all_seeds:
-        if only_seeds is not None and seed not in only_seeds:
-            continue
-        for row in rows:
-            if seed not in compare.seeds_of(row):
-                continue
-            overrides = {**compare.overrides, **row.overrides}
-            if row.label != row.method:
-                overrides["label"] = row.label
-            if compare.starts:
-                overrides["init_from"] = compare.starts[seed]
-            try:
-                config = configure(
-                    compare.benchmark,
-                    compare.preset,
-                    method=row.method,
-                    seed=seed,
-                    overrides=overrides,
-                )
-            except ConfigError as error:
-                raise ConfigError(f"{row.label}: {error}") from None
-            configs.append(config)
-    return configs
-
-
-def _seed_span(seeds: list[int]) -> str:
-    """``0..5`` for consecutive seeds from 0, else the list: ``0, 2, 3``."""
-    if seeds == list(range(len(seeds))):
-        return f"0..{seeds[-1]}"
-    return ", ".join(map(str, seeds))
-
-
-def run_dir_of(directory: str | Path, config: RunConfig) -> Path:
-    """Where a comparison keeps one of its runs."""
-    return Path(directory) / f"{config.name}-seed{config.seed}"
 
 
 def default_compare_dir(compare: CompareConfig, root: str | Path = "runs") -> str:
@@ -277,7 +195,8 @@ def compare_methods(
     Path(directory).mkdir(parents=True, exist_ok=True)
     logger = get_run_logger()
     configs = run_configs(compare, only_seeds)
-    run_dirs = [str(run_dir_of(directory, c)) for c in configs]
+    store = ExperimentStore(directory)
+    run_dirs = [str(store.run_dir_of(c)) for c in configs]
     parallel = workers > 1 or address is not None
     check_cluster(address)
     if address is not None:

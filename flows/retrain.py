@@ -30,8 +30,8 @@ from prefect import flow
 
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.methods.registry import configure
-from gc_lib.rl.agents import POLICY_FILE
 from gc_lib.rl.backends import zip_identity
+from gc_lib.rl.checkpoint_files import POLICY_FILE
 from schemas.benchmark import slug
 from schemas.naming import registered_model_name
 from schemas.promotion import RetrainConfig, RetrainResult

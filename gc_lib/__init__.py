@@ -6,5 +6,6 @@ sub-packages are layers, each importing only from those before it:
 ``system`` → ``genome`` → ``benchmarks`` → ``rl`` → ``ga`` → ``baselines`` → ``methods`` →
 ``results``
 
-(`tests/gc_lib/test_layers.py` checks that no import runs the other way).
+(`tests/test_layers.py` checks that no import runs the other way). Comparisons of runs and
+their analysis live apart, in the ``experiments`` package.
 """

@@ -12,6 +12,7 @@ from prefect import get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
 
+from experiments.store import ExperimentStore
 from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.reporting import epochs_markdown
@@ -113,7 +114,7 @@ def finalize_run(handle: RunHandle, register_model: bool = True) -> RunSummary:
         store.write_manifest(manifest)
         logger.info("registered the final policy as %s", manifest.registered_model)
     tracking.log_results(handle.mlflow_run_id, manifest)
-    key = f"{config.benchmark}-{config.name}-seed{config.seed}"
+    key = f"{config.benchmark}-{ExperimentStore.run_name(config.name, config.seed)}"
     create_markdown_artifact(
         key=artifact_key(key),
         markdown=(

@@ -15,6 +15,7 @@ from mlflow.entities import Metric
 
 from gc_lib.results.promotion import decide, paired_evaluation, power_statement
 from gc_lib.rl.agents import load_policy_file
+from gc_lib.rl.checkpoint_files import POLICY_FILE
 from gc_lib.rl.evaluation import play
 from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.scenarios import gate_scenarios
@@ -54,7 +55,7 @@ def evaluate_gate(
     held_out = gate_scenarios(benchmark, stream, power.scenarios)
     with tempfile.TemporaryDirectory() as tmp:
         policies = [
-            SB3Policy(load_policy_file(registry.policy_checkpoint(v, Path(tmp)) / "policy.zip"))
+            SB3Policy(load_policy_file(registry.policy_checkpoint(v, Path(tmp)) / POLICY_FILE))
             for v in (champion, challenger)
         ]
     jobs = [

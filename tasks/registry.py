@@ -32,7 +32,8 @@ from mlflow.models import infer_signature
 
 from gc_lib.benchmarks.options import env_kwargs_of_record, env_record
 from gc_lib.results.run_store import RunStore
-from gc_lib.rl.agents import POLICY_FILE, load_policy_file
+from gc_lib.rl.agents import load_policy_file
+from gc_lib.rl.checkpoint_files import POLICY_FILE
 from gc_lib.system.code_version import code_version
 from schemas.config import RunConfig
 from schemas.naming import registered_model_name

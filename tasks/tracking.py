@@ -24,13 +24,15 @@ from mlflow import MlflowClient
 from mlflow.entities import Metric, Param
 from mlflow.exceptions import MlflowException
 
-from gc_lib.results.comparison_report import ComparisonFiles
+from experiments.report import ComparisonFiles
+from experiments.store import ExperimentStore
 from gc_lib.results.reporting import epochs_csv, epochs_markdown, training_curve
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
 from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
 from schemas.results import EpochRecord, FinalTest, RunManifest, WarmStart
+from schemas.stress import StressReport
 from tasks.locks import lock
 from tasks.tracking_store import is_sqlite, tracking_uri
 
@@ -123,7 +125,7 @@ def start_run(
     experiment_id = _experiment_id(mlflow_client, config.benchmark)
     run = mlflow_client.create_run(
         experiment_id,
-        run_name=f"{config.name}-seed{config.seed}",
+        run_name=ExperimentStore.run_name(config.name, config.seed),
         tags={
             "benchmark": config.benchmark,
             "method": config.method,
@@ -322,6 +324,46 @@ def log_comparison(
     for figure in (files.curves, files.tsne):
         if figure is not None:
             mlflow_client.log_artifact(run_id, str(figure), artifact_path="comparison")
+    mlflow_client.set_terminated(run_id)
+    return run_id
+
+
+def log_stress(report: StressReport, table: str, directory: Path) -> str:
+    """A finished stress test as one MLflow run in the benchmark's experiment (tag
+    ``kind=stress``): its settings as parameters, each search's failures per 1000 steps as a
+    metric per seed (step = seed), the table, the record and every failing-scenario file as
+    artifacts (replayable with ``gcurriculum replay``). Returns the run's id."""
+    mlflow_client = client()
+    run = mlflow_client.create_run(
+        _experiment_id(mlflow_client, report.benchmark),
+        run_name=f"stress-{len(report.seeds)}seeds-{report.env_step_budget}steps",
+        tags={
+            "kind": "stress",
+            "benchmark": report.benchmark,
+            "source": report.source,
+            HOST_TAG: report.host,
+            NOTE: table,
+        },
+    )
+    run_id = run.info.run_id
+    stamp = int(time.time() * 1000)
+    mlflow_client.log_batch(
+        run_id,
+        params=[
+            Param("env_step_budget", str(report.env_step_budget)),
+            Param("population_size", str(report.population_size)),
+            Param("seeds", ",".join(map(str, report.seeds))),
+        ],
+        metrics=[
+            Metric(f"stress/{s.searcher}_failures_per_1000_steps", s.per_1000_steps, stamp, s.seed)
+            for s in report.searches
+        ]
+        + [
+            Metric(f"stress/{s.searcher}_failures", s.failures, stamp, s.seed)
+            for s in report.searches
+        ],
+    )
+    mlflow_client.log_artifacts(run_id, str(directory), artifact_path="stress")
     mlflow_client.set_terminated(run_id)
     return run_id
 

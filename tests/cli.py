@@ -1,4 +1,4 @@
-"""The command line as a user runs it: ``python -m flows.cli`` in a subprocess, for the tests
+"""The command line as a user runs it: ``python -m gcurriculum`` in a subprocess, for the tests
 that check exit codes, printed output and what a command leaves on disk."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def run_cli(
     if tracking is not None:
         env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tracking}"
     return subprocess.run(
-        [sys.executable, "-m", "flows.cli", *args],
+        [sys.executable, "-m", "gcurriculum", *args],
         cwd=cwd,
         env={**env, **prefect_server_env(), "COLUMNS": str(columns)},
         capture_output=True,

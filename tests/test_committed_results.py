@@ -91,3 +91,11 @@ def test_check_names_a_table_that_differs_and_writes_nothing(
     assert (copy / "failures.md").read_text() == (ROOT / folder / "failures.md").read_text()
     assert f"rewritten docs/results/{folder.name}/failures.md" in capsys.readouterr().out
     assert rebuild.main(["--check"]) == 0
+
+
+def test_the_results_page_opens_with_the_paper_shaped_table_its_records_give() -> None:
+    page = rebuild.rebuild_results_page()
+    assert page is not None, "docs/results.md has no <!-- table: ... --> markers"
+    head = (ROOT / "docs" / "results.md").read_text().splitlines()[:6]
+    assert any(line.startswith("<!-- table: ") for line in head)
+    _same(page)

@@ -10,7 +10,7 @@ import time
 import pytest
 import typer
 
-from flows.cli.support import interruptible
+from gcurriculum.support import interruptible
 
 
 def test_ctrl_c_exits_130_saying_what_is_kept_how_to_continue_and_see_progress(

@@ -1,6 +1,6 @@
 # A paired spec's start policies, and one continued run as a check, on the 2500 scenarios of
 # the runs' final test: one JSON line each, in the spec's seed order (what
-# gc_lib.results.start_policies reads as starts.jsonl). The starts come from the spec itself,
+# experiments.start_policies reads as starts.jsonl). The starts come from the spec itself,
 # each named by its run directory (runs/<experiment>/<run>/epochs/<N>). Run it where the
 # spec's runs are, with gcurriculum on PATH:
 #   bash docs/results/evaluate_starts.sh SPEC CHECK_EPOCH_DIR > starts.jsonl

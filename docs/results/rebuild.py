@@ -14,7 +14,9 @@ What it rebuilds, by what each folder holds:
 - ``failures.md`` / ``retest.md`` beside ``runs/``: what ``gcurriculum failures runs/*`` /
   ``gcurriculum retest runs/*`` print (with ``--from-epoch N`` where the table begins "Epochs N
   on.");
-- ``<name>.py`` beside ``<name>.md`` in an experiment folder: what the script prints.
+- ``<name>.py`` beside ``<name>.md`` in an experiment folder: what the script prints;
+- the paper-shaped table at the top of docs/results.md, between ``<!-- table: TOML -->`` and
+  ``<!-- /table -->``: what ``gcurriculum table --spec TOML --links results`` prints.
 
 ``tests/test_committed_results.py`` runs the same rebuilds and requires every text file to be
 what is committed. ``--check`` compares the text files only, as the test does (a PNG's bytes
@@ -33,6 +35,8 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+
+from experiments.store import SPEC_FILE, ExperimentStore
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "docs" / "results"
@@ -59,8 +63,8 @@ def experiments() -> list[Path]:
     """Folders (relative to the root) holding ``spec.toml``, ``runs/`` and ``results.md``."""
     return sorted(
         p.parent.relative_to(ROOT)
-        for p in RESULTS.rglob("spec.toml")
-        if (p.parent / "runs").is_dir() and (p.parent / "results.md").is_file()
+        for p in RESULTS.rglob(SPEC_FILE)
+        if (s := ExperimentStore(p.parent)).records.root.is_dir() and s.results_path.is_file()
     )
 
 
@@ -69,7 +73,7 @@ def record_tables(command: str) -> list[Path]:
     return sorted(
         p.parent.relative_to(ROOT)
         for p in RESULTS.rglob(f"{command}.md")
-        if (p.parent / "runs").is_dir()
+        if ExperimentStore(p.parent).records.root.is_dir()
     )
 
 
@@ -91,7 +95,7 @@ def _cli(args: list[str]) -> str:
     record by the path given); its standard output. A failing command raises."""
     from typer.testing import CliRunner
 
-    from flows.cli import app
+    from gcurriculum import app
 
     with contextlib.chdir(ROOT):
         result = CliRunner().invoke(app, args)
@@ -102,23 +106,27 @@ def _cli(args: list[str]) -> str:
 
 def rebuild_report(folder: Path) -> list[Rebuilt]:
     """``folder``'s ``results.md`` and ``curves.png`` from its spec and records."""
-    published = (ROOT / folder / "results.md").read_text()
+    store = ExperimentStore(folder)
+    published = (ROOT / store.results_path).read_text()
     with tempfile.TemporaryDirectory() as out:
-        spec, records = str(folder / "spec.toml"), str(folder / "runs")
+        spec, records = str(store.spec_path), str(store.records.root)
         _cli(
             ["report", "--spec", spec, "--records", records, "--out", out, *report_flags(published)]
         )
+        written = ExperimentStore(out)
         return [
-            Rebuilt(folder / name, (Path(out) / name).read_bytes())
-            for name in ("results.md", "curves.png")
-            if (Path(out) / name).is_file()
+            Rebuilt(folder / path.name, path.read_bytes())
+            for path in (written.results_path, written.curves_path)
+            if path.is_file()
         ]
 
 
 def rebuild_records_table(folder: Path, command: str) -> Rebuilt:
     """``folder``'s ``<command>.md``: what ``gcurriculum <command> runs/*`` prints."""
     published = (ROOT / folder / f"{command}.md").read_text()
-    runs = sorted(str(p) for p in (ROOT / folder / "runs").iterdir() if p.is_dir())
+    runs = sorted(
+        str(p) for p in (ROOT / ExperimentStore(folder).records.root).iterdir() if p.is_dir()
+    )
     since = re.match(r"Epochs (\d+) on\.\n", published)
     options = ["--from-epoch", since[1]] if since else []
     return Rebuilt(folder / f"{command}.md", _cli([command, *runs, *options]).encode())
@@ -132,6 +140,23 @@ def rebuild_script(script: Path) -> Rebuilt:
     return Rebuilt(script.with_suffix(".md"), printed.encode())
 
 
+TABLE = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", flags=re.S)
+
+
+def rebuild_results_page(page: Path = Path("docs/results.md")) -> Rebuilt | None:
+    """``page`` with the table between its markers as its spec rebuilds it (None: no page, or
+    no markers in it)."""
+    if not (ROOT / page).is_file():
+        return None
+    text = (ROOT / page).read_text()
+    found = TABLE.search(text)
+    if found is None:
+        return None
+    table = _cli(["table", "--spec", found[2], "--links", "results"])
+    rebuilt = text[: found.start(3)] + table + text[found.end(3) :]
+    return Rebuilt(page, rebuilt.encode())
+
+
 def everything() -> Iterator[Rebuilt]:
     """Every rebuildable file under docs/results, folder by folder."""
     for folder in experiments():
@@ -141,6 +166,9 @@ def everything() -> Iterator[Rebuilt]:
             yield rebuild_records_table(folder, command)
     for script in scripts():
         yield rebuild_script(script)
+    page = rebuild_results_page()
+    if page is not None:
+        yield page
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,8 @@ from gc_lib.baselines.adversarial import (
 )
 from gc_lib.baselines.risk import RISK_ALGORITHMS
 from gc_lib.genome.seeding import agent_seed, stream
-from gc_lib.rl.agents import ADVERSARY, load_agent, save_checkpoint
+from gc_lib.rl.agents import load_agent, save_checkpoint
+from gc_lib.rl.checkpoint_files import ADVERSARY
 from gc_lib.rl.interface import ProgressFn
 from gc_lib.rl.policies import SB3Policy
 from gc_lib.rl.scenarios import ScenarioSampler

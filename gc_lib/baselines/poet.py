@@ -41,7 +41,8 @@ from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.ga.stats import search_stats
 from gc_lib.genome.encoders import FixedLengthEncoder, encoder
 from gc_lib.genome.seeding import agent_seed, genome_seed, stream
-from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, load_agent
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.checkpoint_files import BUFFER_SUFFIX, POLICY
 from gc_lib.rl.interface import (
     CheckpointResolver,
     CurriculumRequest,

@@ -9,6 +9,7 @@ failures (`gc_lib.ga.operators.next_population`). Which failures become the curr
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -78,12 +79,15 @@ def search_failures(
     breed: bool = True,
     on_iteration: Callable[[IterationReport], None] | None = None,
     initial: Sequence[Genome] = (),
+    env_step_budget: int | None = None,
 ) -> SearchOutcome:
     """Search until ``wanted(failures so far)`` failures are found (see the module docstring).
 
     ``breed=False`` draws every population afresh (the RandomFailure ablation); the crossover
     and mutation switches give the NoCrossover / NoMutation ablations. ``initial`` genomes open
-    the first population (``ga.seed_population``), random ones fill it up.
+    the first population (``ga.seed_population``), random ones fill it up. With
+    ``env_step_budget`` the search instead runs whole iterations until it has taken that many
+    environment steps (`gc_lib.ga.stress`), however many failures it finds.
     """
 
     def random_genome() -> Genome:
@@ -94,7 +98,8 @@ def search_failures(
     population += [random_genome() for _ in range(config.population_size - len(population))]
     outcome = SearchOutcome()
     population_bred = False
-    for iteration in range(1, config.max_iterations + 1):
+    last = config.max_iterations if env_step_budget is None else sys.maxsize
+    for iteration in range(1, last + 1):
         results = pool.run(population, policy)
         outcome.episodes += len(results)
         failures = [r for r in results if r.failed]
@@ -108,7 +113,7 @@ def search_failures(
             on_iteration(
                 IterationReport(
                     iteration=iteration,
-                    max_iterations=config.max_iterations,
+                    max_iterations=last,
                     population=len(results),
                     failures=len(failures),
                     curriculum=min(len(outcome.failures), search),
@@ -116,7 +121,9 @@ def search_failures(
                 )
             )
         enough = len(outcome.failures) >= search and iteration >= config.min_iterations
-        if enough or iteration == config.max_iterations:
+        if env_step_budget is not None:
+            enough = pool.env_steps - steps_before >= env_step_budget
+        if enough or iteration == last:
             break
         if breed:
             parents = [r.realised if config.breed_on == "realised" else r.genome for r in failures]

@@ -1,4 +1,5 @@
-"""What runs leave behind and what is made of it: the run directory (`run_store`, the only
-owner of its layout), policies loaded from it (`policy_source`), tables and plots
-(`reporting`, `comparison`, `comparison_report`, `curriculum_map`), the failure archive
-(`failure_archive`) and the promotion gate (`promotion`)."""
+"""What one run leaves behind: the run directory (`run_store`, the only owner of its layout),
+policies loaded from it (`policy_source`), its tables and plots (`reporting`), the replay of
+its curricula by the next policy (`curriculum_retest`), the failure archive
+(`failure_archive`) and the promotion gate (`promotion`). Comparisons of runs are the
+``experiments`` package's."""

@@ -16,8 +16,9 @@ import numpy as np
 from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.run_store import RunDirError, RunStore
-from gc_lib.rl.actor_file import ACTOR_FILE, load_actor
-from gc_lib.rl.agents import POLICY_FILE, load_policy_file
+from gc_lib.rl.actor_file import load_actor
+from gc_lib.rl.agents import load_policy_file
+from gc_lib.rl.checkpoint_files import ACTOR_FILE, POLICY_FILE
 from gc_lib.rl.policies import Policy, SB3Policy, act
 from gc_lib.rl.training import warm_start_source
 from schemas.config import RunConfig

@@ -39,8 +39,7 @@ from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from gc_lib.rl.actor_file import ACTOR_FILE
-from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, POLICY_FILE
+from gc_lib.rl.checkpoint_files import ACTOR_FILE, BUFFER_SUFFIX, POLICY, POLICY_FILE
 from gc_lib.system.durable import write_atomic
 from schemas import Curriculum, Genome
 from schemas.presets import format_validation_error
@@ -108,6 +107,11 @@ class RunStore:
     @property
     def manifest_path(self) -> Path:
         return self.root / "manifest.json"
+
+    @property
+    def epochs_table_path(self) -> Path:
+        """A kept record's per-epoch table, for a person (`experiments.records.keep_records`)."""
+        return self.root / "epochs.md"
 
     @property
     def test_set_path(self) -> Path:

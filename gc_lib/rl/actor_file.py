@@ -27,7 +27,6 @@ from gc_lib.rl.agents import make_agent
 from gc_lib.system.durable import replacing
 from schemas.config import AgentConfig
 
-ACTOR_FILE = "actor.npz"
 _META = "__actor__"
 
 

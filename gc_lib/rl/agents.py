@@ -17,15 +17,9 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from gc_lib.rl.backends import ALGORITHM_NAMES, BACKENDS, backend, zip_identity
+from gc_lib.rl.checkpoint_files import BUFFER_SUFFIX, POLICY
 from gc_lib.system.durable import replacing
 from schemas.config import AgentConfig
-
-POLICY = "policy"
-"""Checkpoint name of the protagonist (the agent being made robust)."""
-ADVERSARY = "adversary"
-"""Checkpoint name of the adversary of the adversarial methods."""
-POLICY_FILE = f"{POLICY}.zip"
-BUFFER_SUFFIX = ".buffer.pkl"
 
 
 def make_agent(
@@ -110,12 +104,8 @@ def load_policy_file(path: Path) -> OffPolicyAlgorithm:
 
 
 __all__ = [
-    "ADVERSARY",
     "ALGORITHM_NAMES",
     "BACKENDS",
-    "BUFFER_SUFFIX",
-    "POLICY",
-    "POLICY_FILE",
     "load_agent",
     "load_policy_file",
     "make_agent",

@@ -8,7 +8,7 @@ function (the benchmarks' hand-written controllers).
 Rollouts and replays call a policy through `act`, always on blocks of exactly `POLICY_ROWS`
 rows. A network's action for an observation can differ in its last bits with the shape of the
 batch it is computed in (XLA picks kernels by shape: up to 2e-6 between a batch of 1-64 rows and
-one of 128 for a trained [400, 300] SBX policy, ``benchmarks/batch_invariance.py``), and
+one of 128 for a trained [400, 300] SBX policy, ``perf/batch_invariance.py``), and
 LunarLander amplifies such a difference into another episode; at one fixed shape the action
 depends on the observation alone (other rows and their order change nothing, measured there).
 So a scenario plays the same in a GA population, in an evaluation, in a one-environment replay

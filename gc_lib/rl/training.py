@@ -28,16 +28,9 @@ from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs, env_kwargs_of_record, env_record
 from gc_lib.benchmarks.registry import controller
 from gc_lib.genome.seeding import agent_seed, stream
-from gc_lib.rl.agents import (
-    ADVERSARY,
-    BUFFER_SUFFIX,
-    POLICY,
-    POLICY_FILE,
-    load_agent,
-    make_agent,
-    save_checkpoint,
-)
+from gc_lib.rl.agents import load_agent, make_agent, save_checkpoint
 from gc_lib.rl.backends import policy_file
+from gc_lib.rl.checkpoint_files import ADVERSARY, BUFFER_SUFFIX, POLICY, POLICY_FILE
 from gc_lib.rl.interface import ProgressFn
 from gc_lib.rl.policies import Policy
 from gc_lib.rl.recent_replay import recent_replay

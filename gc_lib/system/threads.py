@@ -6,7 +6,7 @@ setting on the CPU (``XLA_FLAGS`` such as ``--xla_cpu_multi_thread_eigen=false``
 single-threaded), but it runs on the CPUs its threads may use. So `single_core` pins every
 thread of the process to one CPU; threads and processes started later inherit it. Measured on
 this project's 2-core machines (SAC, [64, 64], 8 fused updates every 8 steps;
-`benchmarks/training_throughput.py`, record docs/results/training-throughput/2026-12-16-b.md):
+`perf/training_throughput.py`, record docs/results/training-throughput/2026-12-16-b.md):
 pinned 943 training steps/s, not pinned 769.
 
 A process claims its CPU by holding an exclusive ``flock`` on a per-CPU lock file for the rest of

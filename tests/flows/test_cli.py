@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from flows.cli import app
 from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.results.run_store import RunStore
+from gcurriculum import app
 from schemas import Genome
 from schemas.presets import build_config
 from schemas.results import CurriculumRetest
@@ -337,7 +337,7 @@ def test_render_without_an_opengl_backend_is_one_line(tmp_path) -> None:
         [
             sys.executable,
             "-m",
-            "flows.cli",
+            "gcurriculum",
             "replay",
             "hop.json",
             "--checkpoint",
@@ -391,7 +391,7 @@ def test_report_of_a_spec_names_what_its_tables_leave_out(tmp_path: Path) -> Non
     left out; ``--unfinished`` takes unfinished runs in with the epochs they have."""
     import tomllib
 
-    from flows.compare import comparison_spec, run_configs
+    from experiments.design import comparison_spec, run_configs
     from tests.records import write_record
 
     spec = 'benchmark = "lunar-lander"\npreset = "smoke"\nseeds = 2\nmethods = ["gc", "base"]\n'

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from mlflow import MlflowClient
 
-from flows.compare import compare_methods, run_configs, submission_order
+from experiments.design import run_configs
+from flows.compare import compare_methods, submission_order
 from gc_lib.methods.registry import METHODS
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
@@ -156,7 +157,7 @@ def test_only_seeds_trains_part_of_the_grid_and_the_spec_report_pools_the_parts(
     trained by a later call into the same directory, pool with them in ``report --spec``."""
     from typer.testing import CliRunner
 
-    from flows.cli import app
+    from gcurriculum import app
 
     spec_text = 'benchmark = "lunar-lander"\npreset = "smoke"\nseeds = 2\nmethods = ["base"]\n'
     spec_text += "[overrides]\nepochs = 1\n"

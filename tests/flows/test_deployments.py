@@ -48,7 +48,7 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     # the champion to re-train: one registered smoke run (bootstrapped by the first retrain)
     train = ["train", "--benchmark", "lunar-lander", "--preset", "smoke", "--epochs", "1"]
     trained = subprocess.run(
-        [sys.executable, "-m", "flows.cli", *train, "--run-dir", str(tmp_path / "champion")],
+        [sys.executable, "-m", "gcurriculum", *train, "--run-dir", str(tmp_path / "champion")],
         cwd=root,
         env=env,
         capture_output=True,

@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from experiments.records import keep_records
 from flows.genetic_curriculum import genetic_curriculum
-from gc_lib.results.records import keep_records
 from gc_lib.results.run_store import RunStore
 from schemas.presets import build_config
 from schemas.results import EvaluationResult

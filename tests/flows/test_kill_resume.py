@@ -39,7 +39,7 @@ def _start(args: list[str], cwd: Path, own_server: bool = False) -> subprocess.P
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}"}
     env.update({} if own_server else prefect_server_env())
     return subprocess.Popen(
-        [sys.executable, "-m", "flows.cli", *args],
+        [sys.executable, "-m", "gcurriculum", *args],
         cwd=cwd,
         env=env,
         stderr=subprocess.PIPE,

@@ -20,7 +20,7 @@ import pytest
 from pydantic import BaseModel
 from typer.testing import CliRunner
 
-from flows.cli import app
+from gcurriculum import app
 from schemas.config import RunConfig
 
 ANYTHING = [{"?": 1}, [{"?": 1}], {"nested": {"deeper": [1, 2]}}]

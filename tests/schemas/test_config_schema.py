@@ -7,7 +7,7 @@ import inspect
 import pytest
 from pydantic import ValidationError
 
-from flows.compare import run_configs
+from experiments.design import run_configs
 from schemas.benchmark import EPISODE_BUDGETS
 from schemas.config import CompareConfig, RunConfig, Variant
 from schemas.presets import PRESET_NAMES, PRESETS, ConfigError, build_config

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from mlflow.tracking import MlflowClient
 
-from gc_lib.results.comparison_report import ComparisonFiles
+from experiments.report import ComparisonFiles
 from schemas.config import CompareConfig
 from tasks.tracking import experiment_id, log_comparison, tracking_uri
 
@@ -27,7 +27,13 @@ def _files(directory: Path) -> ComparisonFiles:
     curves = directory / "curves.png"
     curves.write_bytes(b"\x89PNG\r\n\x1a\n")
     return ComparisonFiles(
-        rows=[], results_md="r", ablation_md="a", tables_md="t", curves=curves, tsne=None
+        rows=[],
+        results_md="r",
+        ablation_md="a",
+        tables_md="t",
+        results=directory / "results.md",
+        curves=curves,
+        tsne=None,
     )
 
 
@@ -62,7 +68,7 @@ def test_an_experiment_created_by_another_process_meanwhile_is_used(mlflow_store
 
 
 def test_the_seed_level_table_is_logged_with_the_comparison(mlflow_store: Path) -> None:
-    from gc_lib.results.seed_comparison import seed_difference, seed_markdown
+    from experiments.seed_comparison import seed_difference, seed_markdown
     from schemas.results import SeedComparisonRow
 
     d = seed_difference([0.01, 0.02], [0.05, 0.07])

@@ -3,7 +3,7 @@
 
 from pathlib import Path
 
-from gc_lib.results.start_policies import folder_report
+from experiments.start_policies import folder_report
 
 if __name__ == "__main__":
     print(folder_report(Path(__file__).parent), end="")

@@ -9,7 +9,8 @@ from scipy import stats
 from gc_lib.baselines.adversarial import AdversaryGame, AgainstAdversary, AsAdversary
 from gc_lib.benchmarks import make_env
 from gc_lib.methods.registry import configure, get_method
-from gc_lib.rl.agents import ADVERSARY, load_agent
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.checkpoint_files import ADVERSARY
 from gc_lib.rl.interface import TrainingRequest
 from gc_lib.rl.scenarios import ScenarioSampler
 from schemas import Genome

@@ -11,17 +11,12 @@ import pytest
 from pydantic import ValidationError
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from experiments.failure_overlap import Persistence
+from experiments.records import keep_records
+from experiments.retest import BOUNDARY, RetestRow, counts, retest_markdown
 from gc_lib.benchmarks import make_env
 from gc_lib.genome.seeding import stream
-from gc_lib.results.curriculum_retest import (
-    BOUNDARY,
-    RetestRow,
-    counts,
-    retest_markdown,
-    retest_run,
-)
-from gc_lib.results.failure_overlap import Persistence
-from gc_lib.results.records import keep_records
+from gc_lib.results.curriculum_retest import retest_run
 from gc_lib.results.run_store import RunDirError, RunStore
 from gc_lib.rl.agents import make_agent, save_checkpoint
 from gc_lib.rl.scenarios import held_out_scenarios

@@ -12,7 +12,8 @@ from gc_lib.benchmarks import make_env
 from gc_lib.genome.distance import genetic_distance
 from gc_lib.methods.method import training_schedule
 from gc_lib.methods.registry import get_method
-from gc_lib.rl.agents import BUFFER_SUFFIX, POLICY, load_agent
+from gc_lib.rl.agents import load_agent
+from gc_lib.rl.checkpoint_files import BUFFER_SUFFIX, POLICY
 from gc_lib.rl.interface import CurriculumRequest
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import ScenarioSampler

@@ -1,0 +1,5 @@
+"""``python -m gcurriculum``: the same as ``gcurriculum``."""
+
+from gcurriculum import main
+
+main()

@@ -1,0 +1,99 @@
+"""``gcurriculum stack up | down | status | init | compose | auth-config``: the server stack."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from flows.console import out
+from gcurriculum.support import fail
+
+StackDir = Annotated[Path, typer.Option("--dir", help="Where the stack keeps its state.")]
+
+
+app = typer.Typer()
+stack_app = typer.Typer(
+    help="PostgreSQL + Prefect server + MLflow server (auth) + worker, on 127.0.0.1.",
+    no_args_is_help=True,
+)
+app.add_typer(stack_app, name="stack")
+
+
+@stack_app.command()
+def up(directory: StackDir = Path(".stack")) -> None:
+    """Start the stack (credentials are generated into DIR/stack.env on first use)."""
+    from stack import Stack, StackError
+
+    try:
+        Stack(directory).up(lambda line: out.print(line, highlight=False))
+    except StackError as error:
+        raise fail(str(error)) from None
+    out.print(f"point runs at it: set -a; . {directory / 'stack.env'}; set +a", highlight=False)
+
+
+@stack_app.command()
+def down(directory: StackDir = Path(".stack")) -> None:
+    """Stop everything `stack up` started (data stays in DIR)."""
+    from stack import Stack
+
+    Stack(directory).down(lambda line: out.print(line, highlight=False))
+
+
+@stack_app.command()
+def status(directory: StackDir = Path(".stack")) -> None:
+    """Which services are up (exit 1 if any is down)."""
+    from stack import Stack
+
+    states = Stack(directory).status()
+    for name, healthy in states.items():
+        out.print(f"{name:9s} {'up' if healthy else 'down'}", highlight=False)
+    if not all(states.values()):
+        raise typer.Exit(code=1)
+
+
+@stack_app.command()
+def init(directory: StackDir = Path(".stack")) -> None:
+    """Generate the credentials (DIR/stack.env) and the compose env files (DIR/compose/), and
+    start nothing: what `docker compose -f docker/compose.yaml up` needs."""
+    from stack import Stack, StackError
+    from stack.compose import write_compose_files
+
+    try:
+        values = Stack(directory).credentials()
+    except StackError as error:
+        raise fail(str(error)) from None
+    written = write_compose_files(values, directory / "compose")
+    out.print(
+        f"wrote {directory / 'stack.env'} and {len(written)} files in {directory / 'compose'}"
+    )
+
+
+@stack_app.command()
+def compose(
+    out_dir: Annotated[Path, typer.Option("--out", help="Folder to write into.")] = Path("docker"),
+) -> None:
+    """(Re)generate docker/compose.yaml and docker/initdb.sh from the stack's description."""
+    import yaml
+
+    from stack.compose import COMPOSE_HEADER, compose_document, initdb_script
+
+    text = COMPOSE_HEADER + yaml.safe_dump(compose_document(), sort_keys=False, width=100)
+    (out_dir / "compose.yaml").write_text(text)
+    (out_dir / "initdb.sh").write_text(initdb_script())
+    (out_dir / "initdb.sh").chmod(0o755)
+    out.print(f"wrote {out_dir / 'compose.yaml'} and {out_dir / 'initdb.sh'}")
+
+
+@stack_app.command("auth-config")
+def auth_config_command(out_file: Annotated[Path, typer.Option("--out")]) -> None:
+    """Write MLflow's basic-auth config (0600) from the MLflow container's own environment."""
+    from stack.compose import auth_config_from_environment
+    from stack.credentials import write_private
+
+    try:
+        write_private(out_file, auth_config_from_environment(dict(os.environ)))
+    except KeyError as error:
+        raise fail(f"environment: {error.args[0]} is not set") from None

@@ -1,0 +1,211 @@
+"""Training throughput of the backends, side by side in one run, and where the time goes.
+
+Each case trains the project's agent (`gc_lib.rl.agents.make_agent`) on the benchmark's training
+environment (random scenarios through `gc_lib.rl.schedules.ScheduledScenarios`, as ``base`` trains)
+with `gc_lib.rl.training.learn_steps`, in a fresh process that claims one core
+(`gc_lib.system.threads.single_core`). After ``learning_starts`` plus a warm-up (JIT compilation
+included) it times ``--steps`` training steps. Every case runs ``--repeats`` times, the cases
+interleaved, so machine drift hits all of them alike; the table shows the median and the range.
+
+Cases: LunarLander SAC at [64, 64] (the demo's hyper-parameters) and [400, 300] (the paper's),
+Hopper TD3 at [400, 300] (the paper's); each on SB3, on SBX with one update per step, and on
+SBX with ``--fused`` updates fused every ``--fused`` steps (the same update-to-data ratio).
+For LunarLander [64, 64] two more rows take one of this project's changes back out of the
+fused SBX case: not pinned to a CPU (``GCURRICULUM_PIN_CPU=0``), and SBX's own SAC class
+(its exploration action as two dispatches and a key split, not `gc_lib.rl.sbx_agents`'), and
+SBX's CrossQ (Bhatt et al., ICLR 2024: batch renormalisation, no target networks, policy delay
+3) with [256, 256] networks for actor and critics, its other hyper-parameters SBX's defaults
+(the paper's 2048-wide critics are far slower on a CPU).
+
+Where the time goes: during the timed steps the agent's ``train`` (gradient updates), its
+``predict`` (the exploration action) and the environment's ``step`` are timed; "other" is the
+rest of SB3's loop (replay buffer, callbacks, bookkeeping).
+
+    python perf/training_throughput.py                 # every case, 2 repeats
+    python perf/training_throughput.py --cases lunar-64 --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from gc_lib.system.threads import PIN_ENV
+
+CASES: dict[str, dict[str, Any]] = {
+    "lunar-64": {"benchmark": "lunar-lander", "preset": "demo"},
+    "lunar-400": {"benchmark": "lunar-lander", "preset": "paper"},
+    "hopper-400": {"benchmark": "hopper", "preset": "paper"},
+}
+
+
+@dataclass(frozen=True)
+class Variant:
+    label: str
+    backend: str
+    fused: int  # train_freq = gradient_steps
+    pinned: bool = True
+    stock_sbx: bool = False
+    crossq: bool = False
+    only: str | None = None  # the one case this variant runs on
+
+
+def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
+    original = getattr(obj, name)
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            totals[name] += time.perf_counter() - start
+
+    setattr(obj, name, wrapper)
+
+
+def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -> dict[str, float]:
+    """One case in this process: steps/s and seconds per step by part."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from gc_lib.rl.agents import make_agent
+    from gc_lib.rl.scenarios import ScenarioSampler
+    from gc_lib.rl.schedules import RandomSchedule
+    from gc_lib.rl.training import learn_steps, scheduled_env
+    from gc_lib.system.threads import single_core
+    from schemas.presets import build_config
+
+    single_core()
+    spec = CASES[case]
+    config = build_config(
+        spec["benchmark"],
+        spec["preset"],
+        method="base",
+        overrides={
+            "agent.backend": backend,
+            "agent.train_freq": fused,
+            "agent.gradient_steps": fused,
+            "agent.learning_starts": 1000,
+            "agent.buffer_size": 100_000,
+        },
+    )
+    schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(0))
+    env = scheduled_env(config, schedule)
+    vec = DummyVecEnv([lambda: env])
+    if model_class == "crossq":
+        import sbx
+
+        model = sbx.CrossQ(
+            "MlpPolicy",
+            vec,
+            learning_starts=config.agent.learning_starts,
+            batch_size=config.agent.batch_size,
+            train_freq=fused,
+            gradient_steps=fused,
+            policy_kwargs={"net_arch": [256, 256]},
+            seed=0,
+        )
+    elif model_class == "sbx-sac":
+        import sbx
+
+        model = make_agent(config.agent, vec, seed=0, cls=sbx.SAC)
+    else:
+        model = make_agent(config.agent, vec, seed=0)
+    learn_steps(model, 1000 + 4 * fused, seed=0, progress=None)  # warm-up, JIT compiled
+    totals = {"train": 0.0, "predict": 0.0, "step": 0.0}
+    _timed(model, "train", totals)
+    _timed(model, "predict", totals)
+    _timed(env, "step", totals)
+    start = time.perf_counter()
+    learn_steps(model, steps, seed=1, progress=None)
+    seconds = time.perf_counter() - start
+    return {
+        "steps_per_second": steps / seconds,
+        "update_ms": 1000 * totals["train"] / steps,
+        "action_ms": 1000 * totals["predict"] / steps,
+        "env_ms": 1000 * totals["step"] / steps,
+        "other_ms": 1000 * (seconds - sum(totals.values())) / steps,
+    }
+
+
+def _child(case: str, variant: Variant, steps: int) -> dict[str, float]:
+    model_class = "crossq" if variant.crossq else "sbx-sac" if variant.stock_sbx else "project"
+    command = [sys.executable, __file__, "--child", case, variant.backend, str(variant.fused)]
+    env = {**os.environ, PIN_ENV: "1" if variant.pinned else "0"}
+    out = subprocess.run(
+        [*command, str(steps), model_class], capture_output=True, text=True, check=False, env=env
+    )
+    if out.returncode != 0:
+        raise RuntimeError(f"{case} {variant.label} failed:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--fused", type=int, default=8, help="fused updates every N steps")
+    parser.add_argument("--steps", type=int, default=0, help="timed steps (0: per case)")
+    parser.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        case, backend, fused, steps, model_class = args.child
+        print(json.dumps(measure(case, backend, int(fused), int(steps), model_class)))
+        return
+    fused = f"SBX, {args.fused} fused"
+    variants = [
+        Variant("SB3", "sb3", 1),
+        Variant("SBX", "sbx", 1),
+        Variant(fused, "sbx", args.fused),
+        Variant(f"{fused}, unpinned", "sbx", args.fused, pinned=False, only="lunar-64"),
+        Variant(f"{fused}, SBX's SAC", "sbx", args.fused, stock_sbx=True, only="lunar-64"),
+        Variant("SBX CrossQ [256, 256]", "sbx", 1, crossq=True, only="lunar-64"),
+    ]
+    cases = args.cases.split(",")
+    results: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for repeat in range(args.repeats):
+        for case in cases:
+            for variant in variants:
+                if variant.only not in (None, case):
+                    continue
+                steps = args.steps or (2000 if case == "lunar-64" else 800)
+                if variant.backend == "sbx" and not variant.crossq:
+                    steps *= 2
+                row = _child(case, variant, steps)
+                results.setdefault((case, variant.label), []).append(row)
+                print(
+                    f"[{repeat + 1}/{args.repeats}] {case:<10} {variant.label:<26} "
+                    f"{row['steps_per_second']:7.1f} steps/s",
+                    file=sys.stderr,
+                )
+    print(
+        "\n| case | backend | training steps/s (median, range) | × SB3 | update | action | env "
+        "| other |  (ms per step)\n|---|---|---:|---:|---:|---:|---:|---:|"
+    )
+    for case in cases:
+        sb3 = statistics.median(r["steps_per_second"] for r in results[(case, "SB3")])
+        for variant in variants:
+            if (case, variant.label) not in results:
+                continue
+            rows = results[(case, variant.label)]
+            rates = [r["steps_per_second"] for r in rows]
+            median = statistics.median(rates)
+            parts = [
+                statistics.median(r[k] for r in rows)
+                for k in ("update_ms", "action_ms", "env_ms", "other_ms")
+            ]
+            print(
+                f"| {case} | {variant.label} | {median:.0f} ({min(rates):.0f}–{max(rates):.0f}) "
+                f"| {median / sb3:.2f} | " + " | ".join(f"{p:.2f}" for p in parts) + " |"
+            )
+
+
+if __name__ == "__main__":
+    main()

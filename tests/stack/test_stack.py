@@ -1,0 +1,479 @@
+"""The server stack, locked down: up on loopback with both APIs refusing requests without
+credentials, no secret on any process's command line or in a file others can read, one
+PostgreSQL role per service; a smoke deployment through its worker; a comparison on a Dask
+cluster of separately started scheduler and workers giving the tables of the embedded run;
+down stopping only what it started. And docker/compose.yaml, rendered as compose would,
+giving every service its own, non-empty secrets."""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import yaml
+
+from schemas import metrics as M
+from stack import Stack, StackError, processes
+from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
+from stack.credentials import is_secret
+from stack.processes import recorded_pid
+from stack.services import DATABASES, SERVICES
+
+ROOT = Path(__file__).resolve().parents[2]
+HAS_POSTGRES = bool(list(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))) or bool(
+    shutil.which("pg_ctl")
+)
+needs_postgres = pytest.mark.skipif(not HAS_POSTGRES, reason="no PostgreSQL server binaries")
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _status(url: str, auth: str | None = None, data: bytes | None = None) -> int:
+    request = urllib.request.Request(url, data=data)
+    if data is not None:
+        request.add_header("Content-Type", "application/json")
+    if auth is not None:
+        request.add_header("Authorization", f"Basic {base64.b64encode(auth.encode()).decode()}")
+    try:
+        with urllib.request.urlopen(request, timeout=60) as response:  # a loaded machine
+            return response.status
+    except urllib.error.HTTPError as error:
+        return error.code
+
+
+@pytest.fixture(scope="module")
+def stack() -> Iterator[tuple[Stack, dict[str, str], Path]]:
+    # PostgreSQL runs as the user postgres when the tests run as root: a folder it can reach
+    tmp_path = Path(tempfile.mkdtemp(prefix="gc-stack-", dir="/tmp"))
+    tmp_path.chmod(0o755)
+    ports = {"postgres": _free_port(), "prefect": _free_port(), "mlflow": _free_port()}
+    stack = Stack(tmp_path / ".stack", ports)
+    try:
+        values = stack.up(report=lambda line: None)
+        yield stack, values, tmp_path
+    finally:
+        stack.down(report=lambda line: None)
+        assert stack.status() == {name: False for name in SERVICES}
+        left = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+        assert str(tmp_path) not in left  # no process of the stack is left
+        shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def _client_env(values: dict[str, str], home: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("MLFLOW_", "PREFECT_"))}
+    return {**env, **values, "PREFECT_HOME": str(home)}
+
+
+@needs_postgres
+def test_both_apis_refuse_a_request_without_credentials(stack) -> None:
+    stack_, values, _ = stack
+    assert stack_.status() == {name: True for name in SERVICES}
+    prefect = values["PREFECT_API_URL"]
+    assert _status(f"{prefect}/flow_runs/filter", data=b"{}") == 401
+    assert _status(f"{prefect}/flow_runs/filter", "gcurriculum:wrong", b"{}") == 401
+    assert _status(f"{prefect}/flow_runs/filter", values["PREFECT_API_AUTH_STRING"], b"{}") == 200
+    assert _status(f"{prefect}/health") == 200  # the probe stays open
+    mlflow = values["MLFLOW_TRACKING_URI"]
+    search = f"{mlflow}/api/2.0/mlflow/experiments/search?max_results=5"
+    admin = f"{values['MLFLOW_TRACKING_USERNAME']}:{values['MLFLOW_TRACKING_PASSWORD']}"
+    assert _status(search) == 401
+    assert _status(search, f"{values['MLFLOW_TRACKING_USERNAME']}:wrong") == 401
+    assert _status(search, admin) == 200
+    listening = subprocess.run(["ss", "-ltn"], capture_output=True, text=True).stdout
+    for name in ("postgres", "prefect", "mlflow"):
+        port = stack_.port(name)
+        assert f"127.0.0.1:{port} " in listening and f"0.0.0.0:{port} " not in listening
+
+
+@needs_postgres
+def test_no_secret_is_on_a_command_line_or_in_a_file_others_can_read(stack) -> None:
+    stack_, values, _ = stack
+    secrets = {v for k, v in values.items() if is_secret(k)}
+    secrets |= {v.split(":", 1)[1] for k, v in values.items() if k == "PREFECT_API_AUTH_STRING"}
+    assert len(secrets) >= 7
+    command_lines = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert str(stack_.root) in command_lines  # the stack's processes are there...
+    assert not [s for s in secrets if s in command_lines]  # ...and no secret in their argv
+    assert stack_.root.stat().st_mode & 0o077 in (0, 0o011)  # traverse at most
+    for path in stack_.root.rglob("*"):
+        if path.is_file() and not path.is_relative_to(stack_.cluster_dir):
+            text = path.read_bytes()
+            if any(s.encode() in text for s in secrets):
+                assert path.stat().st_mode & 0o077 == 0, path  # only the owner reads it
+    assert (stack_.root / "stack.env").stat().st_mode & 0o777 == 0o600
+    # each server's environment holds its own secrets only
+    for service, forbidden in (
+        ("prefect", ["MLFLOW_TRACKING_PASSWORD", "MLFLOW_DB_PASSWORD", "POSTGRES_PASSWORD"]),
+        ("mlflow", ["PREFECT_API_AUTH_STRING", "PREFECT_DB_PASSWORD", "POSTGRES_PASSWORD"]),
+        ("worker", ["POSTGRES_PASSWORD", "PREFECT_DB_PASSWORD", "MLFLOW_DB_PASSWORD"]),
+    ):
+        pid = recorded_pid(stack_.root / "pids" / f"{service}.pid")
+        environ = Path(f"/proc/{pid}/environ").read_bytes().decode(errors="replace")
+        assert not [key for key in forbidden if values[key] in environ], service
+
+
+@needs_postgres
+def test_every_service_has_a_role_owning_only_its_database(stack) -> None:
+    stack_, values, _ = stack
+    psql = str(next(iter(sorted(Path("/usr/lib/postgresql").glob("*/bin/psql"))), "psql"))
+    port = str(stack_.port("postgres"))
+
+    def query(user: str, password: str, database: str, sql: str) -> subprocess.CompletedProcess:
+        env = {"PATH": os.environ["PATH"], "PGPASSWORD": password}
+        return subprocess.run(
+            [psql, "-h", "127.0.0.1", "-p", port, "-U", user, "-d", database, "-tAc", sql],
+            capture_output=True, text=True, env=env,
+        )  # fmt: skip
+
+    owners = query(
+        values["POSTGRES_USER"],
+        values["POSTGRES_PASSWORD"],
+        "postgres",
+        "SELECT datname || ':' || pg_get_userbyid(datdba) FROM pg_database ORDER BY datname",
+    ).stdout.split()
+    for db in DATABASES.values():
+        assert f"{db.name}:{db.role}" in owners
+        own = query(db.role, values[db.password_key], db.name, "SELECT 1")
+        assert own.returncode == 0 and own.stdout.strip() == "1"
+        for other in DATABASES.values():
+            if other is not db:
+                refused = query(db.role, values[db.password_key], other.name, "SELECT 1")
+                assert refused.returncode != 0 and "permission denied" in refused.stderr
+        superuser = query(db.role, values[db.password_key], db.name, "SHOW is_superuser")
+        assert superuser.stdout.strip() == "off"
+
+
+@needs_postgres
+def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack) -> None:
+    _, values, tmp_path = stack
+    env = _client_env(values, tmp_path / "client-home")
+    deployed = subprocess.run(
+        [sys.executable, "-m", "prefect", "--no-prompt", "deploy", "--name", "train"],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert deployed.returncode == 0, deployed.stdout + deployed.stderr
+    script = (
+        "import json\n"
+        "from prefect.deployments import run_deployment\n"
+        "r = run_deployment('train-preset/train', timeout=600, parameters={'preset': "
+        f"'smoke', 'overrides': {{'epochs': 1}}, 'runs_root': {str(tmp_path / 'runs')!r}}})\n"
+        "print(json.dumps({'state': r.state.name}))\n"
+    )
+    ran = subprocess.run(
+        [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True,
+        text=True, timeout=700,
+    )  # fmt: skip
+    assert ran.returncode == 0, ran.stderr[-2000:]
+    assert json.loads(ran.stdout.strip().splitlines()[-1])["state"] == "Completed"
+    check = (
+        "from mlflow import MlflowClient\n"
+        f"c = MlflowClient({values['MLFLOW_TRACKING_URI']!r})\n"
+        "e = c.get_experiment_by_name('gcurriculum-lunar-lander')\n"
+        "(r,) = c.search_runs([e.experiment_id])\n"
+        f"h = c.get_metric_history(r.info.run_id, {M.FAILURE_RATE!r})\n"
+        "v = c.search_model_versions(\"name = 'gcurriculum-lunar-lander-gc'\")\n"
+        "print(r.info.status, [m.step for m in h], [x.run_id == r.info.run_id for x in v])\n"
+    )
+    checked = subprocess.run(
+        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert checked.stdout.split() == ["FINISHED", "[1]", "[True]"], checked.stderr[-2000:]
+
+
+def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        command, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True
+    )
+
+
+@needs_postgres
+def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tables(
+    stack,
+) -> None:
+    """``dask scheduler`` and two ``dask worker`` processes started on their own, the way a
+    user's cluster runs; the runs report to the stack's servers with the endpoints and
+    credentials the flow hands them. A worker that cannot see the run directory is refused."""
+    _, values, tmp_path = stack
+    env = _client_env(values, tmp_path / "client-home")
+    env["GCURRICULUM_PIN_CPU"] = "0"
+    workers_env = {k: v for k, v in env.items() if not k.startswith(("MLFLOW_", "PREFECT_"))}
+    scheduler_port = _free_port()
+    address = f"tcp://127.0.0.1:{scheduler_port}"
+    dask = [str(Path(sys.executable).with_name("dask"))]
+    logs = tmp_path / "dask-logs"
+    logs.mkdir()
+    processes = [
+        _start(
+            [
+                *dask,
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(scheduler_port),
+                "--no-dashboard",
+            ],
+            workers_env,
+            logs / "scheduler.log",
+        )
+    ]
+    try:
+        for i in range(2):
+            processes.append(
+                _start(
+                    [
+                        *dask,
+                        "worker",
+                        address,
+                        "--nthreads",
+                        "1",
+                        "--nworkers",
+                        "1",
+                        "--no-dashboard",
+                        "--name",
+                        f"w{i}",
+                    ],
+                    workers_env,
+                    logs / f"w{i}.log",
+                )
+            )
+        spec = tmp_path / "grid.toml"
+        spec.write_text(
+            'benchmark = "lunar-lander"\npreset = "smoke"\nmethods = ["base", "gc"]\n'
+            "[overrides]\nepochs = 1\n"
+        )
+        _wait_for_workers(address, 2)
+        cluster = _compare(
+            ["--spec", str(spec), "--dir", "on-cluster", "--address", address], env, tmp_path
+        )
+        assert cluster.returncode == 0, cluster.stderr[-3000:]
+        embedded = _compare(
+            ["--spec", str(spec), "--dir", "embedded", "--workers", "1"], env, tmp_path
+        )
+        assert embedded.returncode == 0, embedded.stderr[-3000:]
+        assert _tables(tmp_path / "on-cluster") == _tables(tmp_path / "embedded")
+
+        if os.geteuid() != 0:
+            return  # a mount namespace of one's own needs root
+        # a worker in a mount namespace of its own, where the run directory is not there
+        blind_dir = tmp_path / "blind"
+        blind_dir.mkdir()
+        processes.append(
+            _start(
+                [
+                    "unshare",
+                    "-m",
+                    "sh",
+                    "-c",
+                    f"mount -t tmpfs none {blind_dir} && exec "
+                    + " ".join(
+                        [
+                            *dask,
+                            "worker",
+                            address,
+                            "--nthreads",
+                            "1",
+                            "--no-dashboard",
+                            "--name",
+                            "blind",
+                        ]
+                    ),
+                ],
+                workers_env,
+                logs / "blind.log",
+            )
+        )
+        _wait_for_workers(address, 3)
+        refused = _compare(
+            ["--spec", str(spec), "--dir", str(blind_dir / "grid"), "--address", address],
+            env,
+            tmp_path,
+        )
+        assert refused.returncode != 0
+        assert "cannot see" in refused.stderr and "a filesystem all workers share" in refused.stderr
+    finally:
+        for process in processes:
+            os.killpg(process.pid, 15)
+        for process in processes:
+            process.wait(timeout=60)
+
+
+def _compare(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "gcurriculum", "compare", *args],
+        cwd=cwd, env=env, capture_output=True, text=True, timeout=1200,
+    )  # fmt: skip
+
+
+def _wait_for_workers(address: str, count: int) -> None:
+    from distributed import Client
+
+    with Client(address, timeout=60) as client:
+        client.wait_for_workers(count, timeout=120)
+
+
+def _tables(directory: Path) -> str:
+    """The comparison's tables (results.md names no run directory or MLflow run)."""
+    return (directory / "results.md").read_text()
+
+
+def test_a_cluster_on_another_machine_with_loopback_servers_is_refused(tmp_path) -> None:
+    env = {
+        **os.environ,
+        "MLFLOW_TRACKING_URI": "http://127.0.0.1:5000",
+        "PREFECT_API_URL": "http://127.0.0.1:4200/api",
+        "COLUMNS": "200",
+    }
+    result = subprocess.run(
+        [sys.executable, "-m", "gcurriculum", "compare", "--address", "tcp://10.1.2.3:8786"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert result.stderr.strip().startswith(
+        "error: address: the cluster at tcp://10.1.2.3:8786 is on another machine, but "
+        "MLFLOW_TRACKING_URI is http://127.0.0.1:5000, a loopback address"
+    )
+
+
+def test_up_refuses_a_port_held_by_another_process_and_down_leaves_strangers_alone(
+    tmp_path: Path,
+) -> None:
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        port = holder.getsockname()[1]
+        stack = Stack(tmp_path / ".stack", {"postgres": _free_port(), "prefect": port})
+        with pytest.raises(StackError, match=rf"^prefect: 127.0.0.1:{port} is in use by a process"):
+            stack.up(report=lambda line: None)
+    # a pid file whose PID now names another process (its start time differs)
+    stranger = subprocess.Popen(["sleep", "60"], start_new_session=True)
+    try:
+        time.sleep(0.2)
+        pids = tmp_path / ".stack" / "pids"
+        pids.mkdir(parents=True, exist_ok=True)
+        (pids / "worker.pid").write_text(f"{stranger.pid} 1\n")
+        stack.down(report=lambda line: None)
+        assert stranger.poll() is None  # not signalled
+    finally:
+        stranger.kill()
+
+
+def test_a_stopped_service_whose_parent_has_not_reaped_it_counts_as_stopped(tmp_path: Path) -> None:
+    """A service that exits on SIGTERM but stays a zombie (its parent, here this test, has not
+    waited for it) is stopped at once, not after the whole grace period."""
+    pid_file = tmp_path / "pids" / "sleeper.pid"
+    pid = processes.spawn(["sleep", "60"], dict(os.environ), tmp_path / "sleeper.log", pid_file)
+    assert recorded_pid(pid_file) == pid
+    started = time.monotonic()
+    assert processes.stop(pid_file, grace=30.0)
+    assert time.monotonic() - started < 5.0
+    assert Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    assert recorded_pid(pid_file) is None and not pid_file.exists()
+    os.waitpid(pid, 0)
+
+
+def test_compose_file_is_generated_from_the_stack_description() -> None:
+    text = (ROOT / "docker" / "compose.yaml").read_text()
+    expected = COMPOSE_HEADER + yaml.safe_dump(compose_document(), sort_keys=False, width=100)
+    assert text == expected, "run `gcurriculum stack compose` after changing stack/"
+    assert (ROOT / "docker" / "initdb.sh").read_text() == initdb_script()
+
+
+def _interpolate(value: str) -> str:
+    """Compose's interpolation of one value with an empty shell and no ``--env-file``: ``$$`` is
+    a dollar, ``${X}`` / ``$X`` become empty (how a blank password happens)."""
+    import re
+
+    value = value.replace("$$", "\0")
+    value = re.sub(r"\$\{[^}]*\}|\$[A-Za-z_]\w*", "", value)
+    return value.replace("\0", "$")
+
+
+def test_compose_renders_each_service_its_own_non_empty_secrets(tmp_path: Path) -> None:
+    """The documented command (`stack init`, then compose with no --env-file and an empty
+    shell), rendered as compose would: every service's secrets are set, from its own file."""
+    values = Stack(tmp_path / ".stack").credentials()
+    write_compose_files(values, tmp_path / ".stack" / "compose")
+    compose = yaml.safe_load((ROOT / "docker" / "compose.yaml").read_text())
+    rendered: dict[str, dict[str, str]] = {}
+    for name, service in compose["services"].items():
+        environment: dict[str, str] = {}
+        for env_file in service["env_file"]:
+            path = tmp_path / ".stack" / "compose" / Path(env_file).name
+            assert env_file.startswith("../.stack/compose/")
+            assert path.stat().st_mode & 0o777 == 0o600
+            for line in path.read_text().splitlines():
+                if line and not line.startswith("#"):
+                    key, _, value = line.partition("=")
+                    environment[key] = value
+        for key, value in service.get("environment", {}).items():
+            environment[key] = _interpolate(str(value))
+        for part in service.get("command", []):
+            assert "${" not in str(part)
+        rendered[name] = environment
+    for name, environment in rendered.items():
+        secrets = {k: v for k, v in environment.items() if is_secret(k)}
+        assert secrets and all(secrets.values()), name  # none blank
+    assert rendered["postgres"]["POSTGRES_PASSWORD"] == values["POSTGRES_PASSWORD"]
+    assert "POSTGRES_PASSWORD" not in rendered["prefect"] | rendered["mlflow"] | rendered["worker"]
+    assert "MLFLOW_TRACKING_PASSWORD" not in rendered["prefect"]
+    assert "PREFECT_DB_PASSWORD" not in rendered["worker"]
+    assert (
+        values["PREFECT_DB_PASSWORD"] in rendered["prefect"]["PREFECT_API_DATABASE_CONNECTION_URL"]
+    )
+    assert rendered["mlflow"]["MLFLOW_SERVER_ENABLE_JOB_EXECUTION"] == "false"
+    for name, service in compose["services"].items():
+        assert "healthcheck" in service and service["restart"] == "unless-stopped", name
+        for port in service.get("ports", []):
+            assert port.startswith("127.0.0.1:"), (name, port)
+
+
+def test_dockerfile_runs_as_a_user_and_dockerignore_keeps_state_out() -> None:
+    dockerfile = (ROOT / "docker" / "Dockerfile").read_text()
+    assert (
+        "\nUSER gcurriculum\n" in dockerfile
+        and 'pip install --no-cache-dir ".[stack]"' in dockerfile
+    )
+    ignored = (ROOT / ".dockerignore").read_text().split()
+    for path in (".stack/", ".venv/", "runs/", "mlflow.db*", ".git/"):
+        assert path in ignored
+    assert ".stack/" in (ROOT / ".gitignore").read_text().split()
+
+
+def test_secret_files_are_never_readable_by_others_not_even_briefly(tmp_path: Path) -> None:
+    """The env file is created 0600 (under a 0077 umask), not written and chmod-ed after."""
+    from stack.credentials import write_private
+
+    old = os.umask(0o000)  # the most permissive umask a user could have
+    try:
+        write_private(tmp_path / "secret.env", "X=1\n")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "secret.env").stat().st_mode & 0o777 == 0o600
+    assert not list(tmp_path.glob(".secret.env.*"))  # no temporary left behind
+
+
+def test_a_relative_stack_directory_is_made_absolute(tmp_path: Path, monkeypatch) -> None:
+    """PostgreSQL resolves its socket directory from its data directory: a relative
+    ``.stack`` (the CLI's default) would make it fail to start."""
+    monkeypatch.chdir(tmp_path)
+    stack = Stack(Path(".stack"))
+    assert (
+        stack.root == tmp_path / ".stack" and stack.cluster_dir == tmp_path / ".stack" / "postgres"
+    )
