@@ -88,7 +88,7 @@ def _sees(path: str) -> bool:
 def check_shared_directory(address: str, directory: Path) -> None:
     """Every worker of the cluster at ``address`` must see ``directory`` (where the runs are
     written): `ConfigError` naming the workers that do not."""
-    from distributed import Client
+    from distributed import Client  # here: only a run on a given scheduler needs it
 
     marker = directory.absolute() / f".cluster-probe-{secrets.token_hex(8)}"
     marker.write_text("")

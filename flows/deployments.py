@@ -12,6 +12,8 @@ Prefect server (see docker/) for the UI; ``MLFLOW_TRACKING_URI`` at the shared M
 from __future__ import annotations
 
 from prefect import serve
+from prefect.client.schemas.objects import ConcurrencyLimitConfig, ConcurrencyLimitStrategy
+from prefect.client.schemas.schedules import CronSchedule
 from prefect.deployments.runner import RunnerDeployment
 
 from flows.genetic_curriculum import genetic_curriculum
@@ -25,8 +27,6 @@ def training_deployment(
 ) -> RunnerDeployment:
     """A deployment of `genetic_curriculum` with ``config`` as its default parameter (on the
     schedule ``cron`` in ``timezone``, if given)."""
-    from prefect.client.schemas.schedules import CronSchedule
-
     return genetic_curriculum.to_deployment(
         name=name or f"{config.benchmark}-{config.method}-{config.preset}",
         parameters={"config": config.model_dump(mode="json")},
@@ -41,12 +41,6 @@ def retrain_deployment(
 ) -> RunnerDeployment:
     """A deployment of the `retrain` flow; at most one run at a time (a run scheduled while one
     still goes waits for it)."""
-    from prefect.client.schemas.objects import (
-        ConcurrencyLimitConfig,
-        ConcurrencyLimitStrategy,
-    )
-    from prefect.client.schemas.schedules import CronSchedule
-
     return retrain.to_deployment(
         name=name or f"retrain-{request.benchmark}-{request.method}",
         parameters={"request": request.model_dump(mode="json")},

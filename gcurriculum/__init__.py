@@ -9,6 +9,11 @@ Commands only parse and print: what a value may be and what a run does live in `
 ``gc_lib`` and ``experiments``, the flows they start in ``flows``. Every input is validated
 before anything runs: a bad value prints one line naming the field and exits with code 2
 (`support.fail`), with nothing written to MLflow or the run directory.
+
+Each command imports what it runs (torch, JAX, Prefect's engine, MLflow, the simulators)
+inside its own body, not at the top of its module: ``gcurriculum --help`` and a refused input
+answer in about a second instead of the 4-6 s those imports take here. The command modules
+say so where their imports are.
 """
 
 from __future__ import annotations

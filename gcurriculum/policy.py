@@ -1,8 +1,10 @@
-"""``evaluate`` and ``replay``: a trained policy (a registered model or a checkpoint) on held-out
-scenarios, or on one scenario."""
+"""``evaluate``, ``replay`` and ``stress``: a trained policy (a registered model or a
+checkpoint) on held-out scenarios, on one scenario, or searched for the scenarios it fails."""
 
 from __future__ import annotations
 
+# The commands import what they run inside their bodies (see gcurriculum/__init__.py): --help
+# and a refused input answer before torch, JAX, Prefect's engine or MLflow load.
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 

@@ -8,6 +8,8 @@ export | add`` let a person look at and feed the failure archive.
 
 from __future__ import annotations
 
+# The commands import what they run inside their bodies (see gcurriculum/__init__.py): --help
+# and a refused input answer before torch, JAX, Prefect's engine or MLflow load.
 from pathlib import Path
 from typing import Annotated
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+# The commands import what they run inside their bodies (see gcurriculum/__init__.py): --help
+# and a refused input answer before torch, JAX, Prefect's engine or MLflow load.
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any

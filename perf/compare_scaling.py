@@ -45,6 +45,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from experiments.design import run_configs
 from experiments.store import ExperimentStore
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
@@ -197,7 +198,6 @@ class CpuMeter(threading.Thread):
 
 def _train_commands(grid: CompareConfig, root: Path) -> dict[str, list[str]]:
     """The grid's runs as ``gcurriculum train`` commands, by run directory name."""
-    from experiments.design import run_configs
 
     commands = {}
     for config in run_configs(grid):

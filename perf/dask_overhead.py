@@ -29,6 +29,7 @@ from flows.cluster import LOCAL_CLUSTER_SETTINGS, dask_runner
 def train(warmup: int, steps: int, seed: int) -> tuple[float, float]:
     """On a worker: an agent trained ``warmup`` steps, then ``steps`` timed ones; returns the
     timed steps' wall seconds and this worker process's CPU seconds (every thread) meanwhile."""
+    # here: this runs on a Dask worker, which imports the training stack itself
     import numpy as np
     from stable_baselines3.common.vec_env import DummyVecEnv
 

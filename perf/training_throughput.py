@@ -72,6 +72,7 @@ def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
 
 def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -> dict[str, float]:
     """One case in this process: steps/s and seconds per step by part."""
+    # here: each case runs in a process of its own, which imports only what the case needs
     import numpy as np
     from stable_baselines3.common.vec_env import DummyVecEnv
 

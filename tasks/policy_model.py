@@ -22,6 +22,7 @@ class PolicyModel(PythonModel):
 
     def load_context(self, context: PythonModelContext) -> None:
         config = context.model_config or {}
+        # here: the served model imports only the library of the backend it was trained on
         if config.get("backend", "sb3") == "sbx":
             from sbx import SAC, TD3
         else:

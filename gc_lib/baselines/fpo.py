@@ -79,6 +79,7 @@ def propose(
     """The next ψ: random for the initial design, else argmax UCB with the fingerprint fixed."""
     if len(state.observations) < INITIAL_DESIGN:
         return rng.uniform(0.0, 1.0, size=dims)
+    # here: botorch and gpytorch take seconds to import, and only FPO's proposals need them
     from botorch.acquisition import UpperConfidenceBound
     from botorch.fit import fit_gpytorch_mll
     from botorch.models import SingleTaskGP

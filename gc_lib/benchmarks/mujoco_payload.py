@@ -105,7 +105,7 @@ def payload_model(stock_xml: Path, size: float) -> Path:
 
 
 def _stock_xml(name: str) -> Path:
-    import gymnasium.envs.mujoco as mujoco_envs
+    import gymnasium.envs.mujoco as mujoco_envs  # here: MuJoCo loads only for its benchmarks
 
     return Path(mujoco_envs.__file__).parent / "assets" / name
 

@@ -14,7 +14,7 @@ from gc_lib.benchmarks.bipedal_walker import (
     BipedalWalkerSystemFailure,
 )
 from gc_lib.benchmarks.gym_env import GymScenarioEnv
-from gc_lib.benchmarks.lunar_lander import LunarLanderFailure
+from gc_lib.benchmarks.lunar_lander import LunarLanderFailure, heuristic_actions
 from gc_lib.benchmarks.mujoco_payload import HopperPayload, WalkerPayload
 from gc_lib.benchmarks.scenario_env import ScenarioMixin
 from schemas import BENCHMARK_IDS
@@ -106,8 +106,6 @@ def get_benchmark(benchmark: str) -> BenchmarkSpec:
 def controller(benchmark: str) -> Callable[[np.ndarray], np.ndarray]:
     """The benchmark's hand-written controller, a batch policy (``agent.warmup_actions``)."""
     if benchmark == "lunar-lander":
-        from gc_lib.benchmarks.lunar_lander import heuristic_actions
-
         return heuristic_actions
     raise ValueError(f"{benchmark} has no hand-written controller")
 

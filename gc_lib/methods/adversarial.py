@@ -37,12 +37,16 @@ class Adversarial(Method):
         self.sb3_only = RISK if adversary.risk else None
 
     def initial_checkpoint(self, config: RunConfig, directory: Path) -> None:
-        from gc_lib.baselines.adversarial_training import initial_players
+        from gc_lib.baselines.adversarial_training import (
+            initial_players,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         initial_players(self.adversary, config, directory)
 
     def train(self, request: TrainingRequest) -> TrainStats:
-        from gc_lib.baselines.adversarial_training import train_players
+        from gc_lib.baselines.adversarial_training import (
+            train_players,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         config, epoch = request.config, request.epoch
         schedule = training_schedule(config, epoch, request.curriculum)

@@ -24,7 +24,7 @@ class EnvironmentSearch(Method):
         raise NotImplementedError
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
-        from gc_lib.ga.stats import with_realised
+        from gc_lib.ga.stats import with_realised  # here: imports torch (see gc_lib.methods.method)
 
         return with_realised(self.build(request), request.config.benchmark)
 
@@ -33,7 +33,9 @@ class SPDL(EnvironmentSearch):
     """Self-paced deep RL's context distribution (`gc_lib.baselines.spdl`)."""
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:
-        from gc_lib.baselines.spdl import spdl_curriculum
+        from gc_lib.baselines.spdl import (
+            spdl_curriculum,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         return spdl_curriculum(request)
 
@@ -42,6 +44,8 @@ class FPO(EnvironmentSearch):
     """Bayesian optimisation of the training setup (`gc_lib.baselines.fpo`)."""
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:
-        from gc_lib.baselines.fpo import fpo_curriculum
+        from gc_lib.baselines.fpo import (
+            fpo_curriculum,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         return fpo_curriculum(request)

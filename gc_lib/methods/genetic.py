@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from gc_lib.genome.seeding import stream
 from gc_lib.methods.method import Method
 
 if TYPE_CHECKING:
@@ -44,8 +45,9 @@ class GeneticCurriculum(Method):
         self.single_scenario = single_scenario
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
-        from gc_lib.ga.curriculum import generate_curriculum
-        from gc_lib.genome.seeding import stream
+        from gc_lib.ga.curriculum import (
+            generate_curriculum,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         config = request.config
         ga = config.ga
@@ -68,8 +70,9 @@ class GeneticCurriculum(Method):
 
 def _learnability(request: CurriculumRequest) -> LearnabilityScorer:
     """Success probabilities of the exploring policy (``ga.selection="learnability"``)."""
-    from gc_lib.ga.learnability import success_probabilities
-    from gc_lib.genome.seeding import stream
+    from gc_lib.ga.learnability import (
+        success_probabilities,  # here: imports torch (see gc_lib.methods.method)
+    )
 
     if request.stochastic_policy is None:
         raise ValueError("ga.selection='learnability' needs the stochastic policy")

@@ -15,6 +15,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gc_lib.genome.seeding import stream
+from gc_lib.rl.scenarios import ScenarioSampler
+from gc_lib.rl.schedules import CurriculumSchedule, MixedSchedule, RandomSchedule
+
 if TYPE_CHECKING:
     from gc_lib.rl.interface import CurriculumRequest, CurriculumResult, TrainingRequest
     from gc_lib.rl.schedules import ScenarioSchedule
@@ -44,20 +48,26 @@ class Method:
 
     def initial_checkpoint(self, config: RunConfig, directory: Path) -> None:
         """Write the untrained agent(s) of epoch 0."""
-        from gc_lib.rl.training import initial_checkpoint
+        from gc_lib.rl.training import (
+            initial_checkpoint,  # here: imports torch, and every command reads the method registry
+        )
 
         initial_checkpoint(config, directory)
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
         """The epoch's curriculum (empty: the epoch trains on fresh random scenarios)."""
-        from gc_lib.ga.stats import search_stats
+        from gc_lib.ga.stats import (
+            search_stats,  # here: imports torch, and every command reads the method registry
+        )
         from gc_lib.rl.interface import CurriculumResult
 
         return CurriculumResult(genomes=[], stats=search_stats())
 
     def train(self, request: TrainingRequest) -> TrainStats:
         """Train one epoch from ``request.previous`` into ``request.output``."""
-        from gc_lib.rl.training import train_epoch
+        from gc_lib.rl.training import (
+            train_epoch,  # here: imports torch, and every command reads the method registry
+        )
 
         config, epoch = request.config, request.epoch
         schedule = training_schedule(config, epoch, request.curriculum)
@@ -72,10 +82,6 @@ class Method:
 def training_schedule(config: RunConfig, epoch: int, curriculum: list[Genome]) -> ScenarioSchedule:
     """Which scenario each training episode of ``epoch`` plays (``ga.consumption``,
     ``ga.random_share``); fresh random scenarios when there is no curriculum."""
-    from gc_lib.genome.seeding import stream
-    from gc_lib.rl.scenarios import ScenarioSampler
-    from gc_lib.rl.schedules import CurriculumSchedule, MixedSchedule, RandomSchedule
-
     fresh = RandomSchedule(ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch))
     if not curriculum:
         return fresh

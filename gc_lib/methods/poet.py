@@ -21,12 +21,16 @@ class POET(Method):
     warm_start = False
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
-        from gc_lib.baselines.poet import poet_curriculum
+        from gc_lib.baselines.poet import (
+            poet_curriculum,  # here: imports torch (see gc_lib.methods.method)
+        )
         from gc_lib.ga.stats import with_realised
 
         return with_realised(poet_curriculum(request), request.config.benchmark)
 
     def train(self, request: TrainingRequest) -> TrainStats:
-        from gc_lib.baselines.poet import poet_trainer
+        from gc_lib.baselines.poet import (
+            poet_trainer,  # here: imports torch (see gc_lib.methods.method)
+        )
 
         return poet_trainer(request)

@@ -48,6 +48,7 @@ class Backend:
 
 @functools.cache
 def _sb3() -> Backend:
+    # here: a run imports only its own backend's library (torch or JAX)
     import torch
     from stable_baselines3 import SAC, TD3
 
@@ -56,6 +57,7 @@ def _sb3() -> Backend:
 
 @functools.cache
 def _sbx() -> Backend:
+    # here: a run imports only its own backend's library (torch or JAX)
     import flax.linen as nn
 
     from gc_lib.rl import sbx_agents

@@ -165,7 +165,7 @@ def gif_stride(steps_per_second: float, gif_fps: int = GIF_FPS) -> int:
 def write_gif(frames: list[np.ndarray], path: Path, frame_ms: float, downscale: int = 2) -> Path:
     """Write ``frames``, ``downscale`` times smaller, as a looping GIF showing each frame for
     ``frame_ms`` milliseconds."""
-    import imageio.v3 as iio
+    import imageio.v3 as iio  # here: only a render needs it
 
     path.parent.mkdir(parents=True, exist_ok=True)
     clip = np.stack(frames)[:, ::downscale, ::downscale]

@@ -14,7 +14,13 @@ from typing import Any, Literal
 import numpy as np
 
 from gc_lib.benchmarks import make_env
-from gc_lib.genome.seeding import TEST_SEED_BASE, VALIDATION_SEED_BASE, gate_seed, genome_seed
+from gc_lib.genome.seeding import (
+    TEST_SEED_BASE,
+    VALIDATION_SEED_BASE,
+    gate_seed,
+    genome_seed,
+    stream,
+)
 from schemas import Genome
 
 HeldOutSplit = Literal["test", "validation"]
@@ -78,8 +84,6 @@ def validation_scenarios(benchmark: str, run_seed: int, size: int) -> list[Genom
     Their seeds come from the run's own stream, below the test seeds: selecting on them never
     looks at the test set.
     """
-    from gc_lib.genome.seeding import stream
-
     rng = stream(run_seed, "evaluation", 0)
     return [Genome(benchmark=benchmark, seed=genome_seed(rng)) for _ in range(size)]  # type: ignore[arg-type]
 
