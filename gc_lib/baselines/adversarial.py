@@ -1,6 +1,6 @@
 """Adversarial baselines: a second agent that tries to make the protagonist fail.
 
-Three ways the adversary acts (``kind``):
+Four ways the adversary acts (``kind``):
 
 - ``force`` (RARL, Pinto et al. 2017; RARARL, Pan et al. 2019): it applies an external force
   to the robot's main body (lander, hull or torso), up to ``alpha`` × the robot's weight in each
@@ -44,12 +44,27 @@ from schemas.config import RunConfig
 
 
 def adversary_alpha(spec: AdversarySpec, config: RunConfig) -> float:
-    """The configured adversary strength, or the paper's selected value for the method."""
+    """The configured adversary strength, or the paper's selected value for the method.
+
+    Args:
+        spec: the method's adversary (its ``default_alpha``).
+        config: the run's configuration (``adversary.alpha``; None: the default).
+    """
     return config.adversary.alpha if config.adversary.alpha is not None else spec.default_alpha
 
 
 class AdversaryGame:
-    """How the two players' actions become what the simulator receives, for one env."""
+    """How the two players' actions become what the simulator receives, for one env.
+
+    Args:
+        env: the environment both players act in (for ``force``, a scenario env: its disturbance is
+            set).
+        kind: how the adversary acts (see the module docstring).
+        alpha: its strength, in [0, 1] (ValueError outside).
+        rng: decides ``probabilistic`` takeovers.
+        turn_interval: the protagonist's steps between two of the adversary's
+            (``turns``; at least 1).
+    """
 
     def __init__(
         self,
@@ -78,7 +93,12 @@ class AdversaryGame:
         return self.env.action_space  # type: ignore[return-value]
 
     def executed_action(self, protagonist: np.ndarray, adversary: np.ndarray) -> np.ndarray:
-        """The action stepped (and, for ``force``, the disturbance set on the scenario env)."""
+        """The action stepped (and, for ``force``, the disturbance set on the scenario env).
+
+        Args:
+            protagonist: the protagonist's action.
+            adversary: the adversary's action (clipped into [-1, 1]).
+        """
         self.steps += 1
         protagonist = np.asarray(protagonist, dtype=np.float64)
         adversary = np.clip(np.asarray(adversary, dtype=np.float64), -1.0, 1.0)
@@ -121,6 +141,12 @@ class AgainstAdversary(_Versus):
     """The protagonist's environment: a frozen adversary acts every step."""
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The protagonist's ``action``, played with the frozen adversary's
+        (gymnasium's ``Env.step``).
+
+        Args:
+            action: the protagonist's action.
+        """
         executed = self.game.executed_action(action, self._frozen_action())
         obs, reward, terminated, truncated, info = self.env.step(executed)
         self._obs = obs
@@ -128,13 +154,26 @@ class AgainstAdversary(_Versus):
 
 
 class AsAdversary(_Versus):
-    """The adversary's environment: a frozen protagonist acts; reward is minus its reward."""
+    """The adversary's environment: a frozen protagonist acts; reward is minus its reward.
+
+    Args:
+        env: the environment both players act in.
+        game: how their actions combine.
+        frozen: the frozen protagonist.
+    """
 
     def __init__(self, env: gym.Env, game: AdversaryGame, frozen: Policy) -> None:
         super().__init__(env, game, frozen)
         self.action_space = game.adversary_space
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The adversary's ``action``, played with the frozen protagonist's
+        (gymnasium's ``Env.step``); for ``turns``, its turn and then the protagonist's
+        ``turn_interval`` steps. The reward is minus the protagonist's.
+
+        Args:
+            action: the adversary's action.
+        """
         if self.game.kind == "turns":
             return self._turn(action)
         executed = self.game.executed_action(self._frozen_action(), action)

@@ -70,7 +70,13 @@ def _fresh_player(
 
 
 def initial_players(spec: AdversarySpec, config: RunConfig, directory: Path) -> None:
-    """Epoch 0: the untrained protagonist and adversary, with empty replay buffers."""
+    """Epoch 0: the untrained protagonist and adversary, with empty replay buffers.
+
+    Args:
+        spec: the method's adversary.
+        config: the run's configuration.
+        directory: epoch 0's checkpoint directory.
+    """
     env = epoch_zero_env(config)
     seed = agent_seed(config.seed, 0)
     model = _fresh_player(spec, config, env, seed, risk_sign=-1.0)
@@ -90,7 +96,18 @@ def train_players(
     output: Path,
     progress: ProgressFn | None = None,
 ) -> TrainStats:
-    """The protagonist against the frozen adversary, then the adversary against it."""
+    """The protagonist against the frozen adversary, then the adversary against it.
+
+    Args:
+        spec: the method's adversary.
+        config: the run's configuration.
+        epoch: the epoch (its seeds).
+        schedule: gives each of the protagonist's training episodes its genome.
+        previous: the checkpoint directory both players continue from.
+        output: the checkpoint directory both are written to.
+        progress: the protagonist's training progress (`gc_lib.rl.training.continue_agent`; None:
+            not reported).
+    """
     require_checkpoint(previous)
     start = time.perf_counter()
     cls, seed = _agent_class(spec, config), agent_seed(config.seed, epoch)

@@ -57,12 +57,21 @@ class FPOState:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> FPOState:
+        """The state as `to_dict` wrote it (None or empty: a fresh state).
+
+        Args:
+            data: a `to_dict` record, or None.
+        """
         if not data:
             return cls()
         return cls(observations=list(data["observations"]), last=data.get("last"))
 
     def record(self, validation_return: float) -> None:
-        """Close the pending observation with the return reached after training on it."""
+        """Close the pending observation with the return reached after training on it.
+
+        Args:
+            validation_return: ``J`` after training on the pending ψ.
+        """
         if self.last is not None:
             self.observations.append(
                 {
@@ -76,7 +85,14 @@ class FPOState:
 def propose(
     state: FPOState, fingerprint: np.ndarray, dims: int, rng: np.random.Generator
 ) -> np.ndarray:
-    """The next ψ: random for the initial design, else argmax UCB with the fingerprint fixed."""
+    """The next ψ: random for the initial design, else argmax UCB with the fingerprint fixed.
+
+    Args:
+        state: the GP's observations so far.
+        fingerprint: the current policy's action fingerprint.
+        dims: how many groups ψ has (those with an easy end).
+        rng: the random ψ of the initial design, and torch's seed for the GP's fit.
+    """
     if len(state.observations) < INITIAL_DESIGN:
         return rng.uniform(0.0, 1.0, size=dims)
     # here: botorch and gpytorch take seconds to import, and only FPO's proposals need them
@@ -112,7 +128,11 @@ def propose(
 
 
 def fpo_curriculum(request: CurriculumRequest) -> CurriculumResult:
-    """The ``fpo`` method's epoch: score the last ψ, choose the next by BO, sample from it."""
+    """The ``fpo`` method's epoch: score the last ψ, choose the next by BO, sample from it.
+
+    Args:
+        request: the epoch's request (see `gc_lib.methods.method.Method.curriculum`).
+    """
     config, pool = request.config, request.pool
     start, steps_before = time.perf_counter(), pool.env_steps
     enc = encoder(config.benchmark)

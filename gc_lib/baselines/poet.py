@@ -94,6 +94,13 @@ class POETState:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, groups: int) -> POETState:
+        """The state as `to_dict` wrote it (None or empty: one pair, the run's initial agent on the
+        flat start).
+
+        Args:
+            data: a `to_dict` record, or None.
+            groups: the encoder's gene groups (the flat start's length).
+        """
         if not data:
             start = [0.0] * groups
             return cls([Pair(0, start, 0, POLICY)], [start], 1)
@@ -103,7 +110,14 @@ class POETState:
 def env_genomes(
     enc: FixedLengthEncoder, difficulty: list[float], n: int, rng: np.random.Generator
 ) -> list[Genome]:
-    """``n`` scenarios of the environment with this difficulty per gene group."""
+    """``n`` scenarios of the environment with this difficulty per gene group.
+
+    Args:
+        enc: the benchmark's fixed-length encoder.
+        difficulty: one difficulty in [0, 1] per gene group.
+        n: how many scenarios.
+        rng: draws their contexts and seeds.
+    """
     d = np.asarray(difficulty)
     return [
         enc.genome(enc.interpolate(d, rng.random(enc.length)), genome_seed(rng)) for _ in range(n)
@@ -111,7 +125,12 @@ def env_genomes(
 
 
 def novelty(candidate: list[float], archive: list[list[float]]) -> float:
-    """Mean Euclidean distance to the ``NOVELTY_NEIGHBOURS`` nearest archived environments."""
+    """Mean Euclidean distance to the ``NOVELTY_NEIGHBOURS`` nearest archived environments.
+
+    Args:
+        candidate: an environment (its difficulties).
+        archive: the environments ever admitted (not empty).
+    """
     distances = np.sort(np.linalg.norm(np.asarray(archive) - np.asarray(candidate), axis=1))
     return float(distances[:NOVELTY_NEIGHBOURS].mean())
 
@@ -119,7 +138,14 @@ def novelty(candidate: list[float], archive: list[list[float]]) -> float:
 def mutate(
     difficulty: list[float], tunable: list[int], std: float, rng: np.random.Generator
 ) -> list[float]:
-    """Gaussian steps on a random non-empty subset of the tunable groups, clipped to [0, 1]."""
+    """Gaussian steps on a random non-empty subset of the tunable groups, clipped to [0, 1].
+
+    Args:
+        difficulty: the parent environment.
+        tunable: the indices of the groups with an easy end (not empty).
+        std: the steps' standard deviation (``poet_mutation_std``).
+        rng: draws the subset and the steps.
+    """
     child = np.asarray(difficulty, dtype=float).copy()
     mask = rng.random(len(tunable)) < 0.5
     if not mask.any():
@@ -180,7 +206,15 @@ def evolve(
     pool: RolloutPool,
     checkpoint: CheckpointResolver,
 ) -> tuple[POETState, dict[str, float]]:
-    """One POET environment step (mutation, admission, transfer) if this epoch is due one."""
+    """One POET environment step (mutation, admission, transfer) if this epoch is due one.
+
+    Args:
+        config: the run's configuration (``baselines.poet_*``).
+        epoch: the epoch (due a step every ``poet_interval`` epochs, never the first).
+        state: the pairs after the previous epoch.
+        pool: the environments the agents are scored in.
+        checkpoint: the run's committed epochs (the agents are loaded from there).
+    """
     enc = encoder(config.benchmark)
     settings = config.baselines
     lower, upper = settings.poet_reward_range or enc.reward_range
@@ -229,7 +263,14 @@ def evolve(
 
 
 def copy_checkpoint(source_dir: Path, source: str, target_dir: Path, target: str) -> None:
-    """Copy agent ``source`` (and its buffer) to ``target`` (e.g. the best agent to policy)."""
+    """Copy agent ``source`` (and its buffer) to ``target`` (e.g. the best agent to policy).
+
+    Args:
+        source_dir: the checkpoint directory holding ``source``.
+        source: the agent's name there.
+        target_dir: the checkpoint directory to copy into.
+        target: the name it gets there.
+    """
     for suffix in (".zip", BUFFER_SUFFIX):
         src = source_dir / f"{source}{suffix}"
         if src.exists():
@@ -238,12 +279,23 @@ def copy_checkpoint(source_dir: Path, source: str, target_dir: Path, target: str
 
 
 def curriculum_slices(state: POETState, size: int) -> list[tuple[int, int]]:
-    """Where each pair's training scenarios lie in the epoch's curriculum list."""
+    """Where each pair's training scenarios lie in the epoch's curriculum list.
+
+    Args:
+        state: the pairs.
+        size: the scenarios per pair (``ga.curriculum_size``).
+    """
     return [(i * size, (i + 1) * size) for i in range(len(state.pairs))]
 
 
 def pair_curricula(config: RunConfig, state: POETState, rng: np.random.Generator) -> list[Genome]:
-    """``curriculum_size`` scenarios of each pair's environment, pair after pair."""
+    """``curriculum_size`` scenarios of each pair's environment, pair after pair.
+
+    Args:
+        config: the run's configuration (``ga.curriculum_size``).
+        state: the pairs.
+        rng: draws the scenarios.
+    """
     enc = encoder(config.benchmark)
     return [
         genome
@@ -262,7 +314,17 @@ def train_pairs(
     progress: ProgressFn | None = None,
 ) -> TrainStats:
     """Train every pair's agent on its environment (the epoch's steps split evenly), then
-    write the best agent on the validation set as ``policy``."""
+    write the best agent on the validation set as ``policy``.
+
+    Args:
+        config: the run's configuration.
+        epoch: the epoch (its agent seeds).
+        curriculum: every pair's scenarios (`curriculum_slices`).
+        state: the pairs.
+        checkpoint: the run's committed epochs (each pair continues from its ``source_epoch``).
+        output: the epoch's checkpoint directory.
+        progress: each pair's training progress (None: not reported).
+    """
     start = time.perf_counter()
     steps = max(1, config.steps_per_epoch // len(state.pairs))
     slices = curriculum_slices(state, config.ga.curriculum_size)
@@ -302,7 +364,12 @@ def train_pairs(
 
 
 def poet_curriculum(request: CurriculumRequest) -> CurriculumResult:
-    """The ``poet`` method's search: evolve the (env, agent) pairs, sample each env's scenarios."""
+    """The ``poet`` method's search: evolve the (env, agent) pairs, sample each env's scenarios.
+
+    Args:
+        request: the epoch's request (see `gc_lib.methods.method.Method.curriculum`; it needs
+            ``checkpoint``).
+    """
     config, pool = request.config, request.pool
     start, steps_before, episodes_before = time.perf_counter(), pool.env_steps, pool.episodes
     enc = encoder(config.benchmark)
@@ -330,7 +397,11 @@ def poet_curriculum(request: CurriculumRequest) -> CurriculumResult:
 
 
 def poet_trainer(request: TrainingRequest) -> TrainStats:
-    """Train every pair's agent on its environment (the `Trainer` of ``poet``)."""
+    """Train every pair's agent on its environment (the `Trainer` of ``poet``).
+
+    Args:
+        request: the epoch's request (see `gc_lib.methods.method.Method.train`).
+    """
     config = request.config
     state = POETState.from_dict(request.state, len(encoder(config.benchmark).groups))
     return train_pairs(

@@ -43,14 +43,29 @@ class DiagonalGaussian:
     std: np.ndarray
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` contexts drawn from the distribution, one row each.
+
+        Args:
+            rng: the draw's random stream.
+            n: how many.
+        """
         return self.mean + self.std * rng.standard_normal((n, len(self.mean)))
 
     def log_prob(self, x: np.ndarray) -> np.ndarray:
+        """The log density of each context (the last axis).
+
+        Args:
+            x: contexts, one row each.
+        """
         z = (x - self.mean) / self.std
         return -0.5 * np.sum(z**2 + np.log(2 * np.pi * self.std**2), axis=-1)
 
     def kl(self, other: DiagonalGaussian) -> float:
-        """``KL(self || other)``, in closed form."""
+        """``KL(self || other)``, in closed form.
+
+        Args:
+            other: a Gaussian of the same dimension.
+        """
         ratio = (self.std / other.std) ** 2
         diff = ((self.mean - other.mean) / other.std) ** 2
         return float(0.5 * np.sum(ratio + diff - 1.0 - np.log(ratio)))
@@ -60,6 +75,11 @@ class DiagonalGaussian:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> DiagonalGaussian:
+        """The distribution `to_dict` wrote.
+
+        Args:
+            data: a `to_dict` record.
+        """
         return cls(np.asarray(data["mean"], dtype=float), np.asarray(data["std"], dtype=float))
 
     def _theta(self) -> np.ndarray:
@@ -72,14 +92,24 @@ class DiagonalGaussian:
 
 
 def target_distribution(length: int) -> DiagonalGaussian:
-    """The stock distribution's moment-matched Gaussian: N(0.5, 1/12) per gene."""
+    """The stock distribution's moment-matched Gaussian: N(0.5, 1/12) per gene.
+
+    Args:
+        length: the encoder's genes.
+    """
     return DiagonalGaussian(np.full(length, 0.5), np.full(length, TARGET_STD))
 
 
 def initial_distribution(
     easy: np.ndarray, has_easy: np.ndarray, std: float = 0.05
 ) -> DiagonalGaussian:
-    """Concentrated at the easy end where there is one, the target's marginal elsewhere."""
+    """Concentrated at the easy end where there is one, the target's marginal elsewhere.
+
+    Args:
+        easy: the easy context (`gc_lib.genome.encoders.FixedLengthEncoder.easy_context`).
+        has_easy: per gene, whether its group has an easy end.
+        std: the standard deviation at the easy end.
+    """
     mean = np.where(has_easy, easy, 0.5)
     return DiagonalGaussian(mean, np.where(has_easy, std, TARGET_STD))
 
@@ -102,7 +132,16 @@ def spdl_update(
     threshold: float,
     epsilon: float,
 ) -> SPDLUpdate:
-    """One SPDL step from ``old`` given the returns of ``contexts`` drawn from it."""
+    """One SPDL step from ``old`` given the returns of ``contexts`` drawn from it.
+
+    Args:
+        old: the current distribution ``p_old``.
+        target: the target distribution.
+        contexts: the contexts drawn from ``old``, one row each.
+        returns: their episodes' returns.
+        threshold: ``V_LB``, the return the performance constraint asks for.
+        epsilon: the KL bound of one step.
+    """
     returns = np.asarray(returns, dtype=float)
     log_old = old.log_prob(contexts)
 
@@ -149,7 +188,11 @@ def spdl_update(
 
 
 def spdl_curriculum(request: CurriculumRequest) -> CurriculumResult:
-    """The ``spdl`` method's epoch: update the context distribution, then sample from it."""
+    """The ``spdl`` method's epoch: update the context distribution, then sample from it.
+
+    Args:
+        request: the epoch's request (see `gc_lib.methods.method.Method.curriculum`).
+    """
     config, pool = request.config, request.pool
     start, steps_before = time.perf_counter(), pool.env_steps
     enc = encoder(config.benchmark)

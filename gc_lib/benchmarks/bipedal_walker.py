@@ -51,6 +51,10 @@ class CourseGenerator:
     The stock generator draws course choices with ``integers`` and ``random`` and noise
     (grass roughness, clouds, the initial push) with ``uniform``; this routes the former to the
     course stream and the latter to the noise stream.
+
+    Args:
+        course: the stream of the course's choices (``integers``, ``random``).
+        noise: the stream of its noise (``uniform``).
     """
 
     def __init__(self, course: TapeGenerator, noise: np.random.Generator) -> None:
@@ -58,12 +62,30 @@ class CourseGenerator:
         self.noise = noise
 
     def integers(self, *args: Any, **kwargs: Any) -> Any:
+        """A course choice: ``course.integers``.
+
+        Args:
+            *args: as ``numpy.random.Generator.integers``'s.
+            **kwargs: likewise.
+        """
         return self.course.integers(*args, **kwargs)
 
     def random(self, *args: Any, **kwargs: Any) -> Any:
+        """A course choice: ``course.random``.
+
+        Args:
+            *args: as ``numpy.random.Generator.random``'s.
+            **kwargs: likewise.
+        """
         return self.course.random(*args, **kwargs)
 
     def uniform(self, *args: Any, **kwargs: Any) -> Any:
+        """Noise: ``noise.uniform``.
+
+        Args:
+            *args: as ``numpy.random.Generator.uniform``'s.
+            **kwargs: likewise.
+        """
         return self.noise.uniform(*args, **kwargs)
 
 
@@ -107,7 +129,12 @@ class BipedalWalkerHardcoreScenario(_Walker):
 
 
 class BipedalWalkerSystemFailure(_Walker):
-    """BipedalWalkerHardcore on a fixed course with a genome-chosen servo failure."""
+    """BipedalWalkerHardcore on a fixed course with a genome-chosen servo failure.
+
+    Args:
+        render_mode: gymnasium's render mode (None: no rendering).
+        max_episode_steps: the step budget of an episode (a ``timeout`` past it).
+    """
 
     benchmark_id = "bipedal-walker-system"
 

@@ -47,7 +47,11 @@ may take ``**kwargs`` for those it does not use)."""
 def import_user_module(name: str) -> ModuleType:
     """Import a user's module (of ``module:EnvId`` or ``function=module:fn``); one that is not
     importable as installed is looked for in the working directory too, as ``python -m``
-    would, without putting that directory ahead of installed packages for anything else."""
+    would, without putting that directory ahead of installed packages for anything else.
+
+    Args:
+        name: the module's dotted name.
+    """
     try:
         return importlib.import_module(name)
     except ModuleNotFoundError as error:
@@ -62,7 +66,12 @@ def import_user_module(name: str) -> ModuleType:
 
 
 def load_function(path: str) -> FailureFunction:
-    """``package.module:function`` → the function; `ValueError` in one line if it is not."""
+    """``package.module:function`` → the function; `ValueError` in one line if it is not.
+
+    Args:
+        path: ``package.module:function``, a failure predicate taking the keyword arguments
+            `PREDICATE_ARGUMENTS`.
+    """
     module_name, _, name = path.partition(":")
     try:
         function = getattr(import_user_module(module_name), name)
@@ -84,7 +93,16 @@ def load_function(path: str) -> FailureFunction:
 
 
 class GymScenarioEnv(gym.Wrapper):
-    """A registered gymnasium environment whose ``np_random`` draws are the scenario."""
+    """A registered gymnasium environment whose ``np_random`` draws are the scenario.
+
+    Args:
+        env_id: a registered gymnasium id (``module:EnvId`` imports ``module`` first, from the
+            working directory if need be).
+        render_mode: gymnasium's render mode (None: no rendering).
+        max_episode_steps: the time limit (None: the environment's registered one).
+        failure: the failure rule (None: the default `FailureSpec`).
+        scenario_steps: the steps (0 the first) whose draws are scenario draws too, from the tape.
+    """
 
     def __init__(
         self,
@@ -136,6 +154,14 @@ class GymScenarioEnv(gym.Wrapper):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        """The environment's reset, its draws from the genome (gymnasium's ``Env.reset``).
+
+        Args:
+            seed: with no genome, plays the empty genome of this seed (None: a fresh seed); with
+                one, it only reseeds the draw of later fresh seeds (as `ScenarioMixin.reset`).
+            options: ``{"genome": genome}`` (a `Genome` or its dict) plays that scenario; its
+                benchmark must be this environment's id (ValueError).
+        """
         self.genome = self._resolve_genome(seed, options)
         self.tape = GeneTape(self.genome.genes, self.genome.seed)
         self._noise = noise_stream(self.genome.seed)
@@ -149,6 +175,12 @@ class GymScenarioEnv(gym.Wrapper):
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The environment's step (its draws from the tape on a scenario step), with ``failure`` and
+        ``outcome`` in the info at the episode's end (gymnasium's ``Env.step``).
+
+        Args:
+            action: the policy's action.
+        """
         scenario_step = self._t in self.scenario_steps
         if scenario_step:
             self._draw_scenario()

@@ -35,7 +35,11 @@ from gc_lib.benchmarks.scenario_env import ActuatorFailure, ScenarioMixin
 def heuristic_actions(observations: np.ndarray) -> np.ndarray:
     """gymnasium's hand-written lander controller (continuous), batched: it lands about 98 % of
     stock scenarios, fewer once an engine fails. The benchmark's demonstrator
-    (``agent.warmup_actions="heuristic"``)."""
+    (``agent.warmup_actions="heuristic"``).
+
+    Args:
+        observations: a batch of observations, one row each.
+    """
     return np.stack([heuristic(_Continuous, obs) for obs in observations]).astype(np.float32)
 
 
@@ -56,7 +60,12 @@ GENES_PER_SCENARIO = 17
 
 
 class LunarLanderFailure(ScenarioMixin, LunarLander):
-    """Continuous LunarLander whose terrain, initial push and motor failure come from a genome."""
+    """Continuous LunarLander whose terrain, initial push and motor failure come from a genome.
+
+    Args:
+        render_mode: gymnasium's render mode (None: no rendering).
+        max_episode_steps: the step budget of an episode (a ``timeout`` past it).
+    """
 
     benchmark_id = "lunar-lander"
     metadata = LunarLander.metadata

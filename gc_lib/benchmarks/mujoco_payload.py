@@ -55,6 +55,10 @@ def payload_model(stock_xml: Path, size: float) -> Path:
     """The stock MJCF with a payload sphere on the torso (mass ``size`` × torso mass).
 
     Written once per (model, size) into the temp dir; the path is what ``xml_file`` takes.
+
+    Args:
+        stock_xml: the stock model's MJCF file (its body ``torso`` carries the payload).
+        size: the payload's mass as a multiple of the torso's.
     """
     text = stock_xml.read_text()
     root = ET.fromstring(text)

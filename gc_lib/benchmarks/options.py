@@ -16,7 +16,11 @@ from schemas.config import FailureSpec, RunConfig
 
 
 def env_kwargs(config: RunConfig) -> dict[str, Any]:
-    """Keyword arguments every benchmark environment of this run is built with."""
+    """Keyword arguments every benchmark environment of this run is built with.
+
+    Args:
+        config: the run's configuration.
+    """
     kwargs: dict[str, Any] = {}
     if config.max_episode_steps is not None:
         kwargs["max_episode_steps"] = config.max_episode_steps
@@ -27,7 +31,11 @@ def env_kwargs(config: RunConfig) -> dict[str, Any]:
 
 
 def env_record(config: RunConfig) -> dict[str, Any]:
-    """`env_kwargs` as JSON-ready data (the failure predicate as a dict)."""
+    """`env_kwargs` as JSON-ready data (the failure predicate as a dict).
+
+    Args:
+        config: the run's configuration.
+    """
     record = dict(env_kwargs(config))
     if "failure" in record:
         failure = record["failure"]
@@ -37,7 +45,11 @@ def env_record(config: RunConfig) -> dict[str, Any]:
 
 
 def env_kwargs_of_record(record: dict[str, Any] | None) -> dict[str, Any]:
-    """The inverse of `env_record` (None or empty: the benchmark's defaults)."""
+    """The inverse of `env_record` (None or empty: the benchmark's defaults).
+
+    Args:
+        record: an `env_record` as stored (None: the benchmark's defaults).
+    """
     kwargs = dict(record or {})
     if "failure" in kwargs:
         failure = kwargs["failure"]

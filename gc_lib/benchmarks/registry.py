@@ -37,7 +37,12 @@ class BenchmarkSpec:
     failure_definition: str
 
     def make(self, render_mode: str | None = None, **kwargs: Any) -> ScenarioMixin:
-        """A bare environment instance (no gymnasium wrappers), for rollouts and training."""
+        """A bare environment instance (no gymnasium wrappers), for rollouts and training.
+
+        Args:
+            render_mode: gymnasium's render mode (None: no rendering).
+            **kwargs: the environment class's other keyword arguments (``max_episode_steps``).
+        """
         return self.env_class(render_mode=render_mode, **kwargs)  # type: ignore[return-value]
 
 
@@ -95,7 +100,11 @@ for _spec in BENCHMARKS.values():
 
 
 def get_benchmark(benchmark: str) -> BenchmarkSpec:
-    """The spec of ``benchmark``; a `KeyError` naming the known ones otherwise."""
+    """The spec of ``benchmark``; a `KeyError` naming the known ones otherwise.
+
+    Args:
+        benchmark: a built-in benchmark's name.
+    """
     try:
         return BENCHMARKS[benchmark]
     except KeyError:
@@ -104,14 +113,24 @@ def get_benchmark(benchmark: str) -> BenchmarkSpec:
 
 
 def controller(benchmark: str) -> Callable[[np.ndarray], np.ndarray]:
-    """The benchmark's hand-written controller, a batch policy (``agent.warmup_actions``)."""
+    """The benchmark's hand-written controller, a batch policy (``agent.warmup_actions``).
+
+    Args:
+        benchmark: a benchmark's name (ValueError for one without a controller: all but
+            ``lunar-lander``).
+    """
     if benchmark == "lunar-lander":
         return heuristic_actions
     raise ValueError(f"{benchmark} has no hand-written controller")
 
 
 def episode_budget(benchmark: str, **kwargs: Any) -> int | None:
-    """The step budget an environment made with ``kwargs`` plays episodes to."""
+    """The step budget an environment made with ``kwargs`` plays episodes to.
+
+    Args:
+        benchmark: a built-in benchmark's name or a gymnasium id.
+        **kwargs: the environment's keyword arguments (`gc_lib.benchmarks.options.env_kwargs`).
+    """
     env = make_env(benchmark, **kwargs)
     budget = env.max_episode_steps
     env.close()
@@ -121,7 +140,13 @@ def episode_budget(benchmark: str, **kwargs: Any) -> int | None:
 def make_env(benchmark: str, render_mode: str | None = None, **kwargs: Any) -> ScenarioEnv:
     """A bare environment of a built-in benchmark, or a `GymScenarioEnv` of a gymnasium id
     (``failure`` and ``scenario_steps`` apply to those only: a built-in benchmark given them
-    is refused, ValueError, rather than silently built without them)."""
+    is refused, ValueError, rather than silently built without them).
+
+    Args:
+        benchmark: a built-in benchmark's name or a gymnasium id.
+        render_mode: gymnasium's render mode (None: no rendering).
+        **kwargs: the environment's keyword arguments (`gc_lib.benchmarks.options.env_kwargs`).
+    """
     if is_builtin(benchmark):
         given = sorted({"failure", "scenario_steps"} & kwargs.keys())
         if given:

@@ -44,7 +44,14 @@ class ActuatorFailure:
         actuators: int,
         severity: tuple[float, float],
     ) -> ActuatorFailure:
-        """Three genes: the failure step, the actuator, the severity (in that order)."""
+        """Three genes: the failure step, the actuator, the severity (in that order).
+
+        Args:
+            tape: the scenario's gene tape.
+            step_range: the failure step's range, ``[low, high)``.
+            actuators: how many actuators there are (the failed one is drawn in ``[0, actuators)``).
+            severity: the severity's range, ``[low, high)``.
+        """
         return cls(
             step=tape.integers(*step_range),
             index=tape.integers(0, actuators),
@@ -52,7 +59,12 @@ class ActuatorFailure:
         )
 
     def info(self, what: str, names: tuple[str, ...]) -> dict[str, Any]:
-        """Reset info: ``failure_step``, ``failure_<what>`` (a name), ``failure_severity``."""
+        """Reset info: ``failure_step``, ``failure_<what>`` (a name), ``failure_severity``.
+
+        Args:
+            what: what an actuator is called (``motor``, ``servo``, ``joint``).
+            names: the actuators' names, by index.
+        """
         return {
             "failure_step": self.step,
             f"failure_{what}": names[self.index],
@@ -60,7 +72,11 @@ class ActuatorFailure:
         }
 
     def cap(self, action: np.ndarray) -> np.ndarray:
-        """``action`` with the failed actuator's magnitude capped at ``severity``."""
+        """``action`` with the failed actuator's magnitude capped at ``severity``.
+
+        Args:
+            action: the policy's action, one entry per actuator.
+        """
         capped = np.array(action, dtype=np.float64, copy=True)
         value = capped[self.index]
         capped[self.index] = np.sign(value) * min(abs(value), self.severity)
@@ -94,7 +110,11 @@ class ScenarioMixin:
         raise NotImplementedError
 
     def set_disturbance(self, force: np.ndarray) -> None:
-        """Apply ``force`` (x: forward, y: up, in newtons) to the main body during next step."""
+        """Apply ``force`` (x: forward, y: up, in newtons) to the main body during next step.
+
+        Args:
+            force: the force, ``(x, y)`` in newtons.
+        """
         self._disturbance = np.asarray(force, dtype=np.float64)
 
     def _apply_force(self, force: np.ndarray) -> None:
@@ -159,6 +179,14 @@ class ScenarioMixin:
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """The stock reset, with its scenario drawn from the genome (gymnasium's ``Env.reset``).
+
+        Args:
+            seed: with no genome, plays the empty genome of this seed (None: a fresh seed); with
+                one, it only reseeds the draw of later fresh seeds.
+            options: ``{"genome": genome}`` (a `Genome` or its dict) plays that scenario; its
+                benchmark must be this environment's (ValueError).
+        """
         self.genome = self._resolve_genome(seed, options)
         self.tape = GeneTape(self.genome.genes, self.genome.seed)
         self._np_random = noise_stream(self.genome.seed)
@@ -176,6 +204,12 @@ class ScenarioMixin:
         return obs, {**info, **extra}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The stock step, with the failure's action transform, the step budget and, at the
+        episode's end, ``outcome`` and ``failure`` in the info (gymnasium's ``Env.step``).
+
+        Args:
+            action: the policy's action.
+        """
         if self._resetting:  # a settling step some stock resets take: noise stream, no clock
             self._drawing_scenario = False
             try:

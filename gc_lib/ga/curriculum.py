@@ -43,7 +43,24 @@ def generate_curriculum(
     """Search for scenarios ``policy`` fails; return them as the next epoch's curriculum.
 
     The switches and ``initial`` go to `search_failures`; ``episode_steps`` (for
-    ``ga.consumption="sized"``) and ``learnability`` to `gc_lib.ga.selection`."""
+    ``ga.consumption="sized"``) and ``learnability`` to `gc_lib.ga.selection`.
+
+    Args:
+        pool: the environments the policy plays in.
+        policy: the frozen policy the failures are searched for.
+        config: the run's GA settings.
+        rng: the search's random stream (the epoch's ``ga`` stream).
+        sampler: draws random scenarios (default: the pool's benchmark's).
+        use_crossover: False: the NoCrossover ablation (see `search_failures`).
+        use_mutation: False: the NoMutation ablation.
+        breed: False: every population drawn afresh (the RandomFailure ablation).
+        on_iteration: called with each iteration's report (None: not reported).
+        episode_steps: the steps the epoch will train (``ga.consumption="sized"``; None: the
+            curriculum is ``curriculum_size`` scenarios).
+        initial: genomes that open the first population (``ga.seed_population``).
+        learnability: scores the failures' success probabilities (``ga.selection="learnability"``;
+            None: no learnability selection).
+    """
     start = time.perf_counter()
     steps_before = pool.env_steps  # the search's and the learnability probe's steps
 

@@ -31,6 +31,13 @@ def success_probabilities(
 
     The policy's sampling noise (torch's generator) is seeded from ``rng`` first, so the
     estimate is reproducible.
+
+    Args:
+        pool: the environments the policy plays in.
+        policy: the policy, exploring (its sampling noise is what can solve a failure).
+        genomes: the scenarios to estimate ``p`` on.
+        rollouts: episodes per genome (ValueError below 1).
+        rng: seeds torch's generator.
     """
     if rollouts < 1:
         raise ValueError(f"rollouts must be >= 1, got {rollouts}")

@@ -26,7 +26,12 @@ ParentSelection = Literal["shorter", "literal", "uniform"]
 
 
 def parent_weights(lengths: Sequence[int], rule: ParentSelection = "shorter") -> np.ndarray:
-    """Selection probabilities (summing to 1) for failing genomes of the given lengths."""
+    """Selection probabilities (summing to 1) for failing genomes of the given lengths.
+
+    Args:
+        lengths: the failing genomes' lengths (not empty: ValueError).
+        rule: ``"shorter"``, ``"literal"`` or ``"uniform"`` (see the module docstring).
+    """
     lengths_arr = np.asarray(lengths, dtype=np.float64)
     if lengths_arr.size == 0:
         raise ValueError("parent selection needs at least one failing genome")
@@ -44,7 +49,13 @@ def parent_weights(lengths: Sequence[int], rule: ParentSelection = "shorter") ->
 def select_parents(
     parents: Sequence[Genome], rng: np.random.Generator, rule: ParentSelection = "shorter"
 ) -> tuple[Genome, Genome]:
-    """Two parents drawn (with replacement) by `parent_weights`."""
+    """Two parents drawn (with replacement) by `parent_weights`.
+
+    Args:
+        parents: the failing genomes (not empty).
+        rng: the draw's random stream.
+        rule: the selection rule of `parent_weights`.
+    """
     p = parent_weights([len(g) for g in parents], rule)
     i, j = rng.choice(len(parents), size=2, p=p)
     return parents[int(i)], parents[int(j)]
@@ -63,6 +74,11 @@ def crossover(a: Genome, b: Genome, rng: np.random.Generator) -> tuple[Genome, G
     offspring hold exactly the parents' genes between them) while each offspring's length
     changes by the difference of the section lengths. Each offspring keeps the seed of the
     parent whose outer parts it keeps.
+
+    Args:
+        a: one parent.
+        b: the other (of the same benchmark: ValueError otherwise).
+        rng: draws the two sections.
     """
     if a.benchmark != b.benchmark:
         raise ValueError(f"cannot cross {a.benchmark!r} with {b.benchmark!r}")
@@ -74,7 +90,13 @@ def crossover(a: Genome, b: Genome, rng: np.random.Generator) -> tuple[Genome, G
 
 
 def mutate(genome: Genome, random_genome: Genome, rng: np.random.Generator) -> Genome:
-    """Crossover with a freshly random genome, keeping the offspring built on ``genome``."""
+    """Crossover with a freshly random genome, keeping the offspring built on ``genome``.
+
+    Args:
+        genome: the genome to mutate.
+        random_genome: a freshly random genome of the same benchmark.
+        rng: draws the two sections.
+    """
     return crossover(genome, random_genome, rng)[0]
 
 
@@ -97,6 +119,17 @@ def next_population(
     offspring from one parent" — since unmutated copies would only re-find the same failures.
     Then every member mutates with probability ``mutation_prob`` (if mutation is on). With no
     failures to breed from, the population is drawn afresh at random.
+
+    Args:
+        failures: the current population's failing genomes (empty: a random population).
+        size: the population's size (ValueError below 1).
+        rng: the breeding's random stream.
+        random_genome: draws a fresh random genome (mutations, an empty ``failures``).
+        mutation_prob: the chance that a member mutates.
+        use_crossover: False: the NoCrossover ablation.
+        use_mutation: False: no mutation (the NoMutation ablation; without crossover offspring are
+            still mutants).
+        rule: the parent selection rule (`parent_weights`).
     """
     if size < 1:
         raise ValueError(f"population size must be >= 1, got {size}")

@@ -42,7 +42,12 @@ class SearchOutcome:
         return len(self.per_iteration)
 
     def bred_share(self, kept: Sequence[EpisodeResult]) -> float:
-        """Share of ``kept`` found in bred populations (0 for an empty curriculum)."""
+        """Share of ``kept`` found in bred populations (0 for an empty curriculum).
+
+        Args:
+            kept: the failures kept for the curriculum (these very objects: they are matched by
+                ``id()``).
+        """
         return sum(id(r) in self.bred for r in kept) / len(kept) if kept else 0.0
 
 
@@ -88,6 +93,20 @@ def search_failures(
     the first population (``ga.seed_population``), random ones fill it up. With
     ``env_step_budget`` the search instead runs whole iterations until it has taken that many
     environment steps (`gc_lib.ga.stress`), however many failures it finds.
+
+    Args:
+        pool: the environments the policy plays in.
+        policy: the frozen policy under test.
+        config: population size, iteration bounds, breeding and mutation settings.
+        rng: the search's random stream (random genomes and breeding).
+        wanted: how many failures to find, given those found so far.
+        sampler: draws random scenarios.
+        use_crossover: False: the NoCrossover ablation.
+        use_mutation: False: the NoMutation ablation.
+        breed: False: every population drawn afresh (the RandomFailure ablation).
+        on_iteration: called with each iteration's report (None: not reported).
+        initial: genomes that open the first population (at most ``population_size``).
+        env_step_budget: stop on this many environment steps instead (None: stop on ``wanted``).
     """
 
     def random_genome() -> Genome:

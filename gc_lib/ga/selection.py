@@ -29,6 +29,12 @@ def sized_target(curriculum_size: int, episode_steps: int, lengths: Sequence[int
 
     ``episode_steps / mean(lengths)`` (rounded up), where ``lengths`` are the frozen policy's
     episode lengths on the failures found so far; never more than ``curriculum_size``.
+
+    Args:
+        curriculum_size: the most scenarios (``ga.curriculum_size``).
+        episode_steps: the steps the epoch will train.
+        lengths: the frozen policy's episode lengths on the failures found so far (empty:
+            ``curriculum_size``).
     """
     if not lengths:
         return curriculum_size
@@ -38,19 +44,39 @@ def sized_target(curriculum_size: int, episode_steps: int, lengths: Sequence[int
 def curriculum_target(
     config: GAConfig, found: Sequence[EpisodeResult], episode_steps: int | None
 ) -> int:
-    """The curriculum's size given the failures found so far."""
+    """The curriculum's size given the failures found so far.
+
+    Args:
+        config: the run's GA settings.
+        found: the failures found so far.
+        episode_steps: the steps the epoch will train (``ga.consumption="sized"``; None:
+            ``curriculum_size``).
+    """
     if episode_steps is None:
         return config.curriculum_size
     return sized_target(config.curriculum_size, episode_steps, [r.length for r in found])
 
 
 def failures_to_search(config: GAConfig, target: int, learnability: bool) -> int:
-    """How many failures the search looks for to fill a curriculum of ``target``."""
+    """How many failures the search looks for to fill a curriculum of ``target``.
+
+    Args:
+        config: the run's GA settings.
+        target: the curriculum's size.
+        learnability: whether the curriculum is selected by learnability (then ``learnability_pool``
+            times ``target``).
+    """
     return math.ceil(config.learnability_pool * target) if learnability else target
 
 
 def preferred(outcome: SearchOutcome, config: GAConfig, count: int) -> list[EpisodeResult]:
-    """``count`` failures, the first found or the newest iterations', in generation order."""
+    """``count`` failures, the first found or the newest iterations', in generation order.
+
+    Args:
+        outcome: the search's failures.
+        config: the run's GA settings (``prefer``).
+        count: how many to keep.
+    """
     if config.prefer == "latest":
         position = {id(r): i for i, r in enumerate(outcome.failures)}
         newest = [r for batch in reversed(outcome.per_iteration) for r in batch][:count]
@@ -62,7 +88,13 @@ def most_learnable(
     kept: list[EpisodeResult], scorer: LearnabilityScorer, target: int
 ) -> tuple[list[EpisodeResult], dict[str, float]]:
     """The ``target`` failures of highest ``p (1 - p)`` (in generation order among ``kept``),
-    with their mean learnability and the share the policy solved at least once."""
+    with their mean learnability and the share the policy solved at least once.
+
+    Args:
+        kept: the candidate failures, in generation order.
+        scorer: each candidate's success probability ``p`` (on its realised scenario).
+        target: how many to keep.
+    """
     if not kept:
         return kept, {}
     success = scorer([r.realised for r in kept])

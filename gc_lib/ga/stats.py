@@ -23,6 +23,11 @@ def curriculum_stats(
 
     ``genes_used`` (per scenario, how many of its own genes it consumed) gives the fallback
     figures; without it they are computed as if every draw came from the genes.
+
+    Args:
+        genomes: the curriculum's genomes.
+        realised: their realised scenarios, in the same order.
+        genes_used: per scenario, how many of its own genes it consumed (None: all its draws).
     """
     if not genomes:
         return {}
@@ -54,7 +59,21 @@ def search_stats(
     """The one way every method builds its `SearchStats`; no argument: an epoch without a
     search (``base``, the adversarial methods). The curriculum figures are computed on the
     realised scenarios; a search that does not roll its curriculum out leaves ``realised``
-    empty and `with_realised` fills them in."""
+    empty and `with_realised` fills them in.
+
+    Args:
+        curriculum: the curriculum's genomes.
+        realised: their realised scenarios (empty: no curriculum figures beyond the genome length).
+        genes_used: per scenario, how many of its own genes it consumed (see `curriculum_stats`).
+        iterations: the search's iterations.
+        episodes: the episodes it played.
+        env_steps: the environment steps it took.
+        failures_found: the failures it found.
+        population_failure_rates: each iteration's share of failing scenarios.
+        seconds: its wall-clock time.
+        extra: method-specific figures (None: none).
+        bred_share: share of the curriculum found in bred populations.
+    """
     figures = {
         "mean_genome_length": float(np.mean([len(g) for g in curriculum])) if curriculum else 0.0,
         "curriculum_genetic_distance": 0.0,
@@ -82,7 +101,15 @@ def one_shot_stats(
     seconds: float,
     extra: dict[str, float],
 ) -> SearchStats:
-    """Stats of a one-shot search (SPDL, FPO): ``results`` are its rollouts."""
+    """Stats of a one-shot search (SPDL, FPO): ``results`` are its rollouts.
+
+    Args:
+        curriculum: the curriculum's genomes.
+        results: the search's rollouts.
+        env_steps: the environment steps they took.
+        seconds: the search's wall-clock time.
+        extra: method-specific figures.
+    """
     failures = sum(r.failed for r in results)
     return search_stats(
         curriculum,
@@ -101,6 +128,11 @@ def with_realised(result: CurriculumResult, benchmark: str) -> CurriculumResult:
 
     The GA records them from its rollouts; the other searches' curricula are realised here
     (each benchmark draws its whole scenario at reset).
+
+    Args:
+        result: a search's curriculum (returned as it is where it has its realised scenarios, or no
+            genomes).
+        benchmark: the benchmark that realises them.
     """
     if result.realised or not result.genomes:
         return result

@@ -45,7 +45,11 @@ class StressRun:
 
 
 def distinct(failures: list[EpisodeResult]) -> list[EpisodeResult]:
-    """The failures, each realised scenario once (its first finding), in the order found."""
+    """The failures, each realised scenario once (its first finding), in the order found.
+
+    Args:
+        failures: the failures, in the order found.
+    """
     seen: set[str] = set()
     kept = []
     for result in failures:
@@ -116,7 +120,16 @@ def stress_test(
     env_step_budget: int,
     on_run: Callable[[StressRun], None] | None = None,
 ) -> list[StressRun]:
-    """Both searchers on every seed (GA first, then random), each called back when done."""
+    """Both searchers on every seed (GA first, then random), each called back when done.
+
+    Args:
+        pool: the environments the policy plays in (its benchmark and options).
+        policy: the frozen policy under test.
+        ga: population size, breeding and mutation settings (see `stress_search`).
+        seeds: the seeds, one pair of runs each.
+        env_step_budget: each run's step budget (see `stress_search`).
+        on_run: called with each run once done (None: not called).
+    """
     runs = []
     for seed in seeds:
         for searcher in SEARCHERS:

@@ -46,7 +46,12 @@ class FixedLengthEncoder:
     """POET's minimal criterion: a child env is admitted if its score lies in this range."""
 
     def genome(self, context: np.ndarray, seed: int) -> Genome:
-        """The genome of a context (clipped into [0, 1))."""
+        """The genome of a context (clipped into [0, 1)).
+
+        Args:
+            context: ``length`` quantiles (values outside [0, 1) are clipped).
+            seed: the genome's seed (its fallback stream, should the benchmark draw past the genes).
+        """
         genes = np.clip(np.asarray(context, dtype=np.float64), 0.0, LAST_QUANTILE)
         return Genome(benchmark=self.benchmark, seed=seed, genes=tuple(genes.tolist()))  # type: ignore[arg-type]
 
@@ -63,6 +68,10 @@ class FixedLengthEncoder:
 
         Difficulty 0 is the easy end, 1 the stock distribution; groups without an easy end
         are always drawn from the stock distribution.
+
+        Args:
+            difficulty: one difficulty in [0, 1] per group, in ``groups``' order.
+            uniform: a stock context (``length`` quantiles ``u``), the values at difficulty 1.
         """
         context = np.array(uniform, dtype=np.float64, copy=True)
         for d, group in zip(difficulty, self.groups, strict=True):
@@ -136,4 +145,9 @@ ENCODERS: dict[str, FixedLengthEncoder] = {
 
 
 def encoder(benchmark: str) -> FixedLengthEncoder:
+    """The fixed-length encoder of ``benchmark`` (KeyError where it has none).
+
+    Args:
+        benchmark: a benchmark's name, a key of `ENCODERS`.
+    """
     return ENCODERS[benchmark]

@@ -50,22 +50,43 @@ GATE_STREAMS = (2**63 - 1 - GATE_SEED_BASE) // GATE_STREAM
 
 
 def gate_seed(stream_index: int, i: int) -> int:
-    """The seed of scenario ``i`` of gate stream ``stream_index``."""
+    """The seed of scenario ``i`` of gate stream ``stream_index``.
+
+    Args:
+        stream_index: the gate stream, in ``[0, GATE_STREAMS)``.
+        i: the scenario's index in the stream, in ``[0, GATE_STREAM)`` (ValueError outside either
+            range).
+    """
     if not 0 <= stream_index < GATE_STREAMS or not 0 <= i < GATE_STREAM:
         raise ValueError(f"no gate scenario {i} of stream {stream_index}")
     return GATE_SEED_BASE + stream_index * GATE_STREAM + i
 
 
 def stream(run_seed: int, purpose: Purpose, epoch: int = 0) -> np.random.Generator:
-    """The generator for one purpose of one epoch of a run."""
+    """The generator for one purpose of one epoch of a run.
+
+    Args:
+        run_seed: the run's seed.
+        purpose: what the stream is for (each purpose its own stream).
+        epoch: the epoch it serves (default 0).
+    """
     return np.random.default_rng(np.random.SeedSequence([run_seed, _PURPOSE_CODE[purpose], epoch]))
 
 
 def agent_seed(run_seed: int, epoch: int) -> int:
-    """Seed for the agent's own randomness (torch, exploration) during ``epoch``."""
+    """Seed for the agent's own randomness (torch, exploration) during ``epoch``.
+
+    Args:
+        run_seed: the run's seed.
+        epoch: the epoch the agent trains in.
+    """
     return int(stream(run_seed, "agent", epoch).integers(2**31 - 1))
 
 
 def genome_seed(rng: np.random.Generator) -> int:
-    """A fresh training / GA genome seed (below the test seeds)."""
+    """A fresh training / GA genome seed (below the test seeds).
+
+    Args:
+        rng: the stream to draw it from.
+    """
     return int(rng.integers(SEED_SPACE))

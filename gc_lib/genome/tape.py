@@ -27,6 +27,9 @@ def scenario_stream(seed: int) -> np.random.Generator:
     It is exactly gymnasium's ``np_random`` for ``seed`` (PCG64 on ``SeedSequence(seed)``), so an
     empty genome with seed ``s`` realises the same scenario as the stock environment reset with
     ``seed=s``.
+
+    Args:
+        seed: the genome's seed.
     """
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
 
@@ -36,12 +39,20 @@ def noise_stream(seed: int) -> np.random.Generator:
 
     Keeping it separate makes a genome recorded from an episode that ran past its genes replay
     bit for bit: the noise does not depend on how many scenario draws came from the fallback.
+
+    Args:
+        seed: the genome's seed.
     """
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(1,))))
 
 
 class GeneTape:
-    """Serves genes in order, then fallback quantiles; records every quantile used."""
+    """Serves genes in order, then fallback quantiles; records every quantile used.
+
+    Args:
+        genes: the genome's genes (quantiles in [0, 1)), served first, in order.
+        seed: the genome's seed: the fallback stream (`scenario_stream`) once the genes run out.
+    """
 
     __slots__ = ("_fallback", "_genes", "_position", "_recorded")
 
@@ -76,18 +87,32 @@ class GeneTape:
         return q
 
     def uniform(self, low: float = 0.0, high: float = 1.0) -> float:
-        """``low + (high - low) * q``: numpy's formula, so fallback draws match it bit for bit."""
+        """``low + (high - low) * q``: numpy's formula, so fallback draws match it bit for bit.
+
+        Args:
+            low: the lower end of the range.
+            high: the upper end (exclusive).
+        """
         return low + (high - low) * self.quantile()
 
     def integers(self, low: int, high: int) -> int:
-        """An integer in ``[low, high)``: ``low + floor(q * (high - low))``."""
+        """An integer in ``[low, high)``: ``low + floor(q * (high - low))``.
+
+        Args:
+            low: the lowest integer.
+            high: one past the highest (ValueError unless above ``low``).
+        """
         if high <= low:
             raise ValueError(f"integers needs low < high, got [{low}, {high})")
         span = high - low
         return low + min(math.floor(self.quantile() * span), span - 1)
 
     def choice(self, options: Sequence[object]) -> object:
-        """One of ``options``, each with equal probability."""
+        """One of ``options``, each with equal probability.
+
+        Args:
+            options: the values to choose from (not empty).
+        """
         return options[self.integers(0, len(options))]
 
 
@@ -101,6 +126,10 @@ class TapeGenerator:
     draws equal a stock generator's bit for bit), ``integers`` and ``choice`` take the
     quantile's bin, ``normal`` the inverse normal CDF of the quantile (the same distribution
     as numpy's, not the same numbers). Any other method fails loudly, naming it and ``owner``.
+
+    Args:
+        tape: the tape every draw comes from.
+        owner: the environment drawing, as an unsupported method's error names it.
     """
 
     SUPPORTED = ("random", "uniform", "integers", "choice", "normal", "standard_normal")
@@ -121,6 +150,12 @@ class TapeGenerator:
     def random(
         self, size: int | tuple[int, ...] | None = None, dtype: object = np.float64
     ) -> float | np.ndarray:
+        """Quantiles in [0, 1), one gene each (numpy's ``Generator.random``).
+
+        Args:
+            size: the output's shape (None: one float).
+            dtype: the array's dtype (ignored for one float).
+        """
         value = self._fill(size, self.tape.quantile)
         return value if size is None else np.asarray(value, dtype=dtype)
 
@@ -130,6 +165,14 @@ class TapeGenerator:
         high: float | np.ndarray = 1.0,
         size: int | tuple[int, ...] | None = None,
     ) -> float | np.ndarray:
+        """Values in ``[low, high)``, one gene each (numpy's ``Generator.uniform``).
+
+        Args:
+            low: the lower end, a float or an array broadcast against ``high``.
+            high: the upper end (exclusive), likewise.
+            size: the output's shape (None: one float, or the broadcast shape of array ``low`` /
+                ``high``).
+        """
         if np.ndim(low) == 0 and np.ndim(high) == 0:
             low_f, high_f = float(low), float(high)
             return self._fill(size, lambda: self.tape.uniform(low_f, high_f))
@@ -150,6 +193,16 @@ class TapeGenerator:
         dtype: object = np.int64,
         endpoint: bool = False,
     ) -> int | np.ndarray:
+        """Integers in ``[low, high)`` (``[low, high]`` with ``endpoint``), one gene each (numpy's
+        ``Generator.integers``; scalar bounds only).
+
+        Args:
+            low: the lowest integer (the range is ``[0, low)`` where ``high`` is None).
+            high: one past the highest integer (None: see ``low``).
+            size: the output's shape (None: one int).
+            dtype: the array's dtype (ignored for one int).
+            endpoint: ``high`` is included.
+        """
         if high is None:
             low, high = 0, low
         lo, hi = int(low), int(high) + (1 if endpoint else 0)
@@ -165,6 +218,15 @@ class TapeGenerator:
         replace: bool = True,
         p: Sequence[float] | np.ndarray | None = None,
     ) -> object:
+        """Elements of ``a``, one gene each (numpy's ``Generator.choice``; with replacement only).
+
+        Args:
+            a: the options, or an int ``n`` for ``arange(n)``.
+            size: the output's shape (None: one element).
+            replace: must be True where ``size`` is given (AttributeError otherwise: the tape draws
+                with replacement only).
+            p: the options' probabilities (normalised to sum to 1; None: all equal).
+        """
         options = np.arange(a) if isinstance(a, int | np.integer) else a
         if not replace and size is not None:
             raise AttributeError(
@@ -190,6 +252,13 @@ class TapeGenerator:
     def standard_normal(
         self, size: int | tuple[int, ...] | None = None, dtype: object = np.float64
     ) -> float | np.ndarray:
+        """Standard normal values, the inverse normal CDF of one gene each (numpy's
+        ``Generator.standard_normal``).
+
+        Args:
+            size: the output's shape (None: one float).
+            dtype: the array's dtype (ignored for one float).
+        """
         value = self._fill(size, lambda: _inverse_normal(self.tape.quantile()))
         return value if size is None else np.asarray(value, dtype=dtype)
 
@@ -199,6 +268,15 @@ class TapeGenerator:
         scale: float | np.ndarray = 1.0,
         size: int | tuple[int, ...] | None = None,
     ) -> float | np.ndarray:
+        """Normal values ``loc + scale · z``, ``z`` the inverse normal CDF of one gene each (numpy's
+        ``Generator.normal``).
+
+        Args:
+            loc: the mean, a float or an array broadcast against ``scale``.
+            scale: the standard deviation, likewise.
+            size: the output's shape (None: one float, or the broadcast shape of array ``loc`` /
+                ``scale``).
+        """
         if np.ndim(loc) == 0 and np.ndim(scale) == 0 and size is None:
             return float(loc) + float(scale) * _inverse_normal(self.tape.quantile())
         locs, scales = np.asarray(loc, dtype=np.float64), np.asarray(scale, dtype=np.float64)

@@ -24,7 +24,13 @@ RISK = "risk-sensitive agents built on SB3's PyTorch critics (gc_lib.baselines.r
 
 
 class Adversarial(Method):
-    """Two agents per run: the protagonist (the reported policy) and its adversary."""
+    """Two agents per run: the protagonist (the reported policy) and its adversary.
+
+    Args:
+        id: the method's id.
+        summary: what it is, in a few words.
+        adversary: how its adversary acts.
+    """
 
     trains_only = False
 
@@ -37,6 +43,13 @@ class Adversarial(Method):
         self.sb3_only = RISK if adversary.risk else None
 
     def initial_checkpoint(self, config: RunConfig, directory: Path) -> None:
+        """Write the untrained protagonist and adversary of epoch 0
+        (`gc_lib.baselines.adversarial_training.initial_players`).
+
+        Args:
+            config: the run's configuration.
+            directory: epoch 0's checkpoint directory.
+        """
         from gc_lib.baselines.adversarial_training import (
             initial_players,  # here: imports torch (see gc_lib.methods.method)
         )
@@ -44,6 +57,12 @@ class Adversarial(Method):
         initial_players(self.adversary, config, directory)
 
     def train(self, request: TrainingRequest) -> TrainStats:
+        """Train the protagonist against the frozen adversary, then the adversary
+        (`gc_lib.baselines.adversarial_training.train_players`).
+
+        Args:
+            request: the epoch's request (see `Method.train`).
+        """
         from gc_lib.baselines.adversarial_training import (
             train_players,  # here: imports torch (see gc_lib.methods.method)
         )

@@ -21,9 +21,19 @@ class EnvironmentSearch(Method):
     needs = "a fixed-length scenario encoder"
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:
+        """The epoch's curriculum of contexts, not yet realised (each subclass's own).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         raise NotImplementedError
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
+        """`build`'s curriculum, realised (`gc_lib.ga.stats.with_realised`).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         from gc_lib.ga.stats import with_realised  # here: imports torch (see gc_lib.methods.method)
 
         return with_realised(self.build(request), request.config.benchmark)
@@ -33,6 +43,11 @@ class SPDL(EnvironmentSearch):
     """Self-paced deep RL's context distribution (`gc_lib.baselines.spdl`)."""
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:
+        """SPDL's curriculum (`gc_lib.baselines.spdl.spdl_curriculum`).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         from gc_lib.baselines.spdl import (
             spdl_curriculum,  # here: imports torch (see gc_lib.methods.method)
         )
@@ -44,6 +59,11 @@ class FPO(EnvironmentSearch):
     """Bayesian optimisation of the training setup (`gc_lib.baselines.fpo`)."""
 
     def build(self, request: CurriculumRequest) -> CurriculumResult:
+        """FPO's curriculum (`gc_lib.baselines.fpo.fpo_curriculum`).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         from gc_lib.baselines.fpo import (
             fpo_curriculum,  # here: imports torch (see gc_lib.methods.method)
         )

@@ -24,7 +24,16 @@ if TYPE_CHECKING:
 
 
 class GeneticCurriculum(Method):
-    """A curriculum of the frozen policy's failures, found by the GA."""
+    """A curriculum of the frozen policy's failures, found by the GA.
+
+    Args:
+        id: the method's id.
+        summary: what it is, in a few words.
+        use_crossover: False: the GA without crossover (``gc-no-crossover``).
+        use_mutation: False: the GA without mutation (``gc-no-mutation``).
+        breed: False: fresh random populations every iteration (``random-failure``).
+        single_scenario: a curriculum of one scenario (``single-run``).
+    """
 
     trains_only = False
 
@@ -45,6 +54,11 @@ class GeneticCurriculum(Method):
         self.single_scenario = single_scenario
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
+        """The GA's failures of the frozen policy (`gc_lib.ga.curriculum.generate_curriculum`).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         from gc_lib.ga.curriculum import (
             generate_curriculum,  # here: imports torch (see gc_lib.methods.method)
         )

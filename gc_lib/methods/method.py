@@ -28,7 +28,12 @@ if TYPE_CHECKING:
 
 
 class Method:
-    """One training method; subclasses override what differs from the base algorithm."""
+    """One training method; subclasses override what differs from the base algorithm.
+
+    Args:
+        id: the method's id (``--method``, a key of `gc_lib.methods.registry.METHODS`).
+        summary: what it is, in a few words (``gcurriculum methods``).
+    """
 
     needs: str | None = None
     """What only the built-in benchmarks provide, if the method needs it (None: it runs on any
@@ -47,7 +52,12 @@ class Method:
         self.summary = summary
 
     def initial_checkpoint(self, config: RunConfig, directory: Path) -> None:
-        """Write the untrained agent(s) of epoch 0."""
+        """Write the untrained agent(s) of epoch 0.
+
+        Args:
+            config: the run's configuration.
+            directory: epoch 0's checkpoint directory.
+        """
         from gc_lib.rl.training import (
             initial_checkpoint,  # here: imports torch, and every command reads the method registry
         )
@@ -55,7 +65,12 @@ class Method:
         initial_checkpoint(config, directory)
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
-        """The epoch's curriculum (empty: the epoch trains on fresh random scenarios)."""
+        """The epoch's curriculum (empty: the epoch trains on fresh random scenarios).
+
+        Args:
+            request: the epoch's frozen policy, its rollout pool, the method's state and the run's
+                config.
+        """
         from gc_lib.ga.stats import (
             search_stats,  # here: imports torch, and every command reads the method registry
         )
@@ -64,7 +79,11 @@ class Method:
         return CurriculumResult(genomes=[], stats=search_stats())
 
     def train(self, request: TrainingRequest) -> TrainStats:
-        """Train one epoch from ``request.previous`` into ``request.output``."""
+        """Train one epoch from ``request.previous`` into ``request.output``.
+
+        Args:
+            request: the epoch's curriculum, checkpoints and the run's config.
+        """
         from gc_lib.rl.training import (
             train_epoch,  # here: imports torch, and every command reads the method registry
         )
@@ -81,7 +100,13 @@ class Method:
 
 def training_schedule(config: RunConfig, epoch: int, curriculum: list[Genome]) -> ScenarioSchedule:
     """Which scenario each training episode of ``epoch`` plays (``ga.consumption``,
-    ``ga.random_share``); fresh random scenarios when there is no curriculum."""
+    ``ga.random_share``); fresh random scenarios when there is no curriculum.
+
+    Args:
+        config: the run's configuration.
+        epoch: the epoch (its ``train``, ``order`` and ``mix`` streams).
+        curriculum: the epoch's curriculum, realised (empty: none).
+    """
     fresh = RandomSchedule(ScenarioSampler(config.benchmark), stream(config.seed, "train", epoch))
     if not curriculum:
         return fresh

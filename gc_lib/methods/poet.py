@@ -21,6 +21,11 @@ class POET(Method):
     warm_start = False
 
     def curriculum(self, request: CurriculumRequest) -> CurriculumResult:
+        """The evolved pairs' scenarios, realised (`gc_lib.baselines.poet.poet_curriculum`).
+
+        Args:
+            request: the epoch's request (see `Method.curriculum`).
+        """
         from gc_lib.baselines.poet import (
             poet_curriculum,  # here: imports torch (see gc_lib.methods.method)
         )
@@ -29,6 +34,11 @@ class POET(Method):
         return with_realised(poet_curriculum(request), request.config.benchmark)
 
     def train(self, request: TrainingRequest) -> TrainStats:
+        """Train every pair's agent (`gc_lib.baselines.poet.poet_trainer`).
+
+        Args:
+            request: the epoch's request (see `Method.train`).
+        """
         from gc_lib.baselines.poet import (
             poet_trainer,  # here: imports torch (see gc_lib.methods.method)
         )

@@ -53,7 +53,11 @@ def method_ids() -> list[str]:
 
 
 def get_method(method_id: str) -> Method:
-    """The method called ``method_id``; `ConfigError` naming the known ones."""
+    """The method called ``method_id``; `ConfigError` naming the known ones.
+
+    Args:
+        method_id: a method's id.
+    """
     try:
         return METHODS[method_id]
     except KeyError:
@@ -65,7 +69,11 @@ def get_method(method_id: str) -> Method:
 def check(config: RunConfig) -> Method:
     """The config's method, if it can run this config: `ConfigError` (one line) naming the
     field, if the method is unknown, needs what the benchmark lacks, cannot run on the
-    backend, or cannot warm-start from ``init_from``."""
+    backend, or cannot warm-start from ``init_from``.
+
+    Args:
+        config: the run's configuration.
+    """
     method = get_method(config.method)
     if method.needs is not None and not is_builtin(config.benchmark):
         anywhere = ", ".join(m.id for m in METHODS.values() if m.needs is None)
@@ -92,7 +100,15 @@ def configure(
 ) -> RunConfig:
     """`schemas.presets.build_config` for a method, checked (`check`): a method that runs on
     SB3 only gets ``agent.backend=sb3`` unless an override names a backend. `ConfigError`
-    (one line, naming the field) for a config the method cannot run."""
+    (one line, naming the field) for a config the method cannot run.
+
+    Args:
+        benchmark: the benchmark (a built-in one or a gymnasium id).
+        preset: the preset's name.
+        method: the method's id.
+        seed: the run's seed.
+        overrides: dotted field names and their values (None: none).
+    """
     method_obj = get_method(method)
     overrides = dict(overrides or {})
     if method_obj.sb3_only is not None:

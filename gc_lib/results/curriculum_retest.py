@@ -44,14 +44,23 @@ from schemas.results import CurriculumRetest, EpochRecord, TrainStats
 
 def training_order(config: RunConfig, curriculum: Curriculum) -> list[int]:
     """The order in which the epoch's training meets the curriculum's scenarios
-    (`training_schedule`: its consumption rule)."""
+    (`training_schedule`: its consumption rule).
+
+    Args:
+        config: the run's configuration (``ga.consumption``, its seed).
+        curriculum: the epoch's curriculum.
+    """
     schedule = curriculum_of(training_schedule(config, curriculum.epoch, curriculum.scenarios))
     return list(range(len(curriculum.scenarios))) if schedule is None else schedule.order
 
 
 def replays_curricula(method: str) -> bool:
     """Whether runs of ``method`` train on GA curricula (gc and its variants), which
-    `retest_run` replays."""
+    `retest_run` replays.
+
+    Args:
+        method: a method's id.
+    """
     return isinstance(get_method(method), GeneticCurriculum)
 
 
@@ -63,7 +72,13 @@ def retest_run(
     """Replay each committed epoch's curriculum (from ``from_epoch`` on) with the epoch
     before's policy and the epoch's own, and write what failed (`RunStore.
     write_curriculum_retest`); epochs retested before are read, not replayed. `RunDirError`
-    for a run of a method without GA curricula or an epoch whose curriculum or policy is gone."""
+    for a run of a method without GA curricula or an epoch whose curriculum or policy is gone.
+
+    Args:
+        run_dir: the run directory.
+        from_epoch: the first epoch retested.
+        done: called with each epoch's retest, read or replayed (None: not called).
+    """
     store = RunStore(run_dir)
     manifest = store.read_manifest()
     config = manifest.config
@@ -123,7 +138,16 @@ def retest_of(
 ) -> CurriculumRetest:
     """The retest of ``curriculum`` from its scenarios' episodes under the frozen policy
     (``before``) and the policy trained on it (``after``), with what training played (its
-    order and ``train``'s coverage)."""
+    order and ``train``'s coverage).
+
+    Args:
+        config: the run's configuration (the training order).
+        curriculum: the epoch's curriculum.
+        train: the epoch's training stats (their curriculum coverage).
+        before: the curriculum's episodes under the frozen policy it was searched against, in its
+            order.
+        after: its episodes under the epoch's trained policy, in its order.
+    """
     scenarios = len(curriculum.scenarios)
     return CurriculumRetest(
         epoch=curriculum.epoch,

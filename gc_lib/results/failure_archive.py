@@ -12,7 +12,11 @@ from schemas.archive import ArchiveEntry
 
 
 def run_failures(store: RunStore) -> list[ArchiveEntry]:
-    """Every failing scenario of the run's committed epochs, in epoch order."""
+    """Every failing scenario of the run's committed epochs, in epoch order.
+
+    Args:
+        store: the run directory.
+    """
     manifest = store.read_manifest()
     test_set = store.read_test_set()
     entries: list[ArchiveEntry] = []

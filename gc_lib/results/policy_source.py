@@ -40,7 +40,11 @@ class LoadedPolicy:
     the source does not say (the benchmark's defaults)."""
 
     def options(self, max_episode_steps: int | None = None) -> dict[str, Any]:
-        """``env_options``, with another step budget if one is given."""
+        """``env_options``, with another step budget if one is given.
+
+        Args:
+            max_episode_steps: the step budget (None: the run's, or the benchmark's).
+        """
         if max_episode_steps is None:
             return dict(self.env_options)
         return {**self.env_options, "max_episode_steps": max_episode_steps}
@@ -49,7 +53,11 @@ class LoadedPolicy:
 def checkpoint_dir(path: Path) -> Path:
     """The checkpoint directory ``path`` stands for: a run directory's validation-selected
     epoch (its last without validation), else ``path`` itself. `PolicySourceError` for a run
-    directory with nothing committed or an unreadable manifest."""
+    directory with nothing committed or an unreadable manifest.
+
+    Args:
+        path: a run directory, an epoch directory or another checkpoint directory.
+    """
     store = RunStore(path)
     if not store.exists():
         return path
@@ -106,7 +114,12 @@ def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPol
     """The policy of a run directory or of a run's record (its validation-selected epoch), of
     an epoch directory of either, or of a policy file; ``benchmark`` overrides the run's. A
     record's epoch holds its policy's actor alone (``actor.npz``, `gc_lib.rl.actor_file`),
-    loaded into an agent of its run's config: it plays as the policy it was taken from."""
+    loaded into an agent of its run's config: it plays as the policy it was taken from.
+
+    Args:
+        checkpoint: a run directory or record, an epoch directory of either, or a ``policy.zip``.
+        benchmark: the benchmark it plays (None: the run's, where the source names one).
+    """
     options: dict[str, Any] = {}
     config: RunConfig | None = None
     directory: Path | None = checkpoint if checkpoint.is_dir() else None
@@ -143,7 +156,13 @@ def load_checkpoint(checkpoint: Path, benchmark: str | None = None) -> LoadedPol
 
 def check_fits(policy: Policy, benchmark: str, source: str) -> None:
     """One action on the benchmark's first observation: a policy of another benchmark (other
-    observation or action shapes) fails here, in one line, instead of deep in a rollout."""
+    observation or action shapes) fails here, in one line, instead of deep in a rollout.
+
+    Args:
+        policy: the policy.
+        benchmark: the benchmark it should play.
+        source: what the error line names first (the option that gave the policy).
+    """
     try:
         env = make_env(benchmark)
     except ValueError as error:

@@ -36,7 +36,13 @@ from schemas.promotion import (
 def paired_evaluation(
     champion: Sequence[EpisodeResult], challenger: Sequence[EpisodeResult]
 ) -> PairedEvaluation:
-    """Counts of the two policies' outcomes on the same scenarios, in the same order."""
+    """Counts of the two policies' outcomes on the same scenarios, in the same order.
+
+    Args:
+        champion: the champion's episodes.
+        challenger: the challenger's, on the same scenarios in the same order (ValueError otherwise,
+            or if empty).
+    """
     if len(champion) != len(challenger) or not champion:
         raise ValueError("paired evaluation needs the same, non-empty list of scenarios")
     for a, b in zip(champion, challenger, strict=True):
@@ -62,18 +68,33 @@ def _one_sided(successes: int, discordant: int) -> float:
 
 
 def fails_less_p(paired: PairedEvaluation) -> float:
-    """One-sided exact McNemar p-value of "the challenger fails less" (1.0: no discordance)."""
+    """One-sided exact McNemar p-value of "the challenger fails less" (1.0: no discordance).
+
+    Args:
+        paired: the two policies' paired counts.
+    """
     b, c = paired.only_challenger_fails, paired.only_champion_fails
     return _one_sided(c, b + c)
 
 
 def fails_more_p(paired: PairedEvaluation) -> float:
-    """One-sided exact McNemar p-value of "the challenger fails more"."""
+    """One-sided exact McNemar p-value of "the challenger fails more".
+
+    Args:
+        paired: the two policies' paired counts.
+    """
     b, c = paired.only_challenger_fails, paired.only_champion_fails
     return _one_sided(b, b + c)
 
 
 def held_out_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
+    """The held-out test: passed if the challenger fails significantly less (`fails_less_p` below
+    ``gate.alpha``).
+
+    Args:
+        paired: the two policies on the gate's held-out scenarios.
+        gate: the gate's settings.
+    """
     p = fails_less_p(paired)
     passed = p < gate.alpha
     reason = (
@@ -93,6 +114,13 @@ def held_out_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
 
 
 def archive_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
+    """The failure archive test: passed unless the challenger fails significantly more
+    (`fails_more_p` below ``gate.archive_alpha``).
+
+    Args:
+        paired: the two policies on the failure archive.
+        gate: the gate's settings.
+    """
     p = fails_more_p(paired)
     passed = p >= gate.archive_alpha
     reason = (
@@ -123,7 +151,18 @@ def decide(
     archive_version: int,
     power: PowerStatement,
 ) -> GateDecision:
-    """Promote only if the challenger passes both tests and keeps the reward margin."""
+    """Promote only if the challenger passes both tests and keeps the reward margin.
+
+    Args:
+        held_out: the two policies on the gate's held-out scenarios.
+        archive: the two on the failure archive (None: no archive test).
+        gate: the gate's settings.
+        champion: the champion's ``models:/`` URI.
+        challenger: the challenger's ``models:/`` URI.
+        stream: the held-out test's seed stream (the gate number).
+        archive_version: the archive version played.
+        power: what the held-out test could detect (`power_statement`).
+    """
     test = held_out_test(held_out, gate)
     regression = archive_test(archive, gate) if archive is not None else None
     allowed = gate.reward_margin * abs(held_out.champion_reward)
@@ -158,7 +197,14 @@ def mcnemar_power(
 ) -> float:
     """Probability that the one-sided exact McNemar test at ``alpha`` finds the challenger
     failing less, with ``scenarios`` paired scenarios, the two policies failing independently
-    at these rates."""
+    at these rates.
+
+    Args:
+        scenarios: the paired scenarios.
+        champion_rate: the champion's failure rate.
+        challenger_rate: the challenger's failure rate.
+        alpha: the test's level.
+    """
     only_champion = champion_rate * (1.0 - challenger_rate)
     only_challenger = challenger_rate * (1.0 - champion_rate)
     discordance = only_champion + only_challenger
@@ -177,7 +223,14 @@ def detectable_drop(
     scenarios: int, champion_rate: float, alpha: float, power: float = 0.8
 ) -> float | None:
     """The smallest drop in failure rate detected with ``power`` (None: not even a challenger
-    that never fails would be)."""
+    that never fails would be).
+
+    Args:
+        scenarios: the paired scenarios.
+        champion_rate: the champion's failure rate.
+        alpha: the test's level.
+        power: the power asked for.
+    """
     if champion_rate <= 0 or mcnemar_power(scenarios, champion_rate, 0.0, alpha) < power:
         return None
     low, high = 0.0, champion_rate
@@ -191,7 +244,15 @@ def detectable_drop(
 
 
 def gate_size(champion_rate: float, drop: float, alpha: float, power: float, most: int) -> int:
-    """Scenarios the held-out test needs to detect ``drop`` with ``power`` (at most ``most``)."""
+    """Scenarios the held-out test needs to detect ``drop`` with ``power`` (at most ``most``).
+
+    Args:
+        champion_rate: the champion's failure rate.
+        drop: the drop in failure rate to detect.
+        alpha: the test's level.
+        power: the power asked for.
+        most: the most scenarios the gate may play.
+    """
     target = max(champion_rate - drop, 0.0)
     if mcnemar_power(most, champion_rate, target, alpha) < power:
         return most
@@ -207,7 +268,12 @@ def gate_size(champion_rate: float, drop: float, alpha: float, power: float, mos
 
 def power_statement(champion_rate: float | None, gate: GateConfig) -> PowerStatement:
     """How many scenarios the gate plays and the drop it can detect, from the champion's
-    recorded failure rate (None: unknown, the gate plays ``test_size``)."""
+    recorded failure rate (None: unknown, the gate plays ``test_size``).
+
+    Args:
+        champion_rate: the champion's recorded failure rate (None: unknown).
+        gate: the gate's settings (with ``detectable_drop``, the gate is sized for it).
+    """
     size = gate.test_size
     if gate.detectable_drop is not None and champion_rate is not None:
         size = gate_size(

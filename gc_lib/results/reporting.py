@@ -34,7 +34,11 @@ COLUMNS = (
 
 
 def epoch_rows(records: Sequence[EpochRecord]) -> list[dict[str, float]]:
-    """One row of the per-epoch metrics per committed epoch."""
+    """One row of the per-epoch metrics per committed epoch.
+
+    Args:
+        records: the committed epochs' records.
+    """
     rows = []
     for record in records:
         metrics = record.metrics()
@@ -43,6 +47,11 @@ def epoch_rows(records: Sequence[EpochRecord]) -> list[dict[str, float]]:
 
 
 def epochs_csv(records: Sequence[EpochRecord]) -> str:
+    """`epoch_rows` as CSV, one column per `COLUMNS`.
+
+    Args:
+        records: the committed epochs' records.
+    """
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=list(COLUMNS))
     writer.writeheader()
@@ -51,7 +60,11 @@ def epochs_csv(records: Sequence[EpochRecord]) -> str:
 
 
 def epochs_markdown(records: Sequence[EpochRecord]) -> str:
-    """Per-epoch table: failure rate and reward with standard errors, GA and curriculum stats."""
+    """Per-epoch table: failure rate and reward with standard errors, GA and curriculum stats.
+
+    Args:
+        records: the committed epochs' records.
+    """
     lines = [
         "| epoch | failure rate (%) | reward | curriculum | GA iters | bred | genome len "
         "| genetic dist | env steps |",
@@ -69,7 +82,13 @@ def epochs_markdown(records: Sequence[EpochRecord]) -> str:
 
 
 def training_curve(records: Sequence[EpochRecord], path: Path, title: str) -> Path:
-    """Failure rate (± s.e.) against epochs and against environment steps, and reward."""
+    """Failure rate (± s.e.) against epochs and against environment steps, and reward.
+
+    Args:
+        records: the committed epochs' records.
+        path: the PNG file.
+        title: the figure's title.
+    """
     rows = epoch_rows(records)
     epochs = [r["epoch"] for r in rows]
     steps = [r[M.ENV_STEPS_TOTAL] for r in rows]
@@ -90,7 +109,14 @@ def training_curve(records: Sequence[EpochRecord], path: Path, title: str) -> Pa
 
 def save_figure(fig: plt.Figure, axes: Sequence[plt.Axes], path: Path, title: str) -> Path:
     """Grid on every axis, a title (wrapped to the figure's width), tight layout, written as
-    PNG and closed."""
+    PNG and closed.
+
+    Args:
+        fig: the figure.
+        axes: its axes.
+        path: the PNG file (its directory is made where missing).
+        title: the figure's title.
+    """
     for ax in axes:
         ax.grid(alpha=0.3)
     width = max(40, int(fig.get_figwidth() * 11))  # characters of the default title font

@@ -77,11 +77,21 @@ class RunDirError(ValueError):
 
 
 def write_genomes(path: Path, genomes: list[Genome]) -> None:
-    """One genome per line (JSON lines), atomically."""
+    """One genome per line (JSON lines), atomically.
+
+    Args:
+        path: the file.
+        genomes: the genomes, in order.
+    """
     write_atomic(path, "".join(g.model_dump_json() + "\n" for g in genomes))
 
 
 def read_genomes(path: Path) -> list[Genome]:
+    """The genomes of a `write_genomes` file, in order.
+
+    Args:
+        path: the file.
+    """
     return [Genome.model_validate_json(line) for line in path.read_text().splitlines() if line]
 
 
@@ -99,7 +109,11 @@ def _read_record(path: Path, load: Callable[[Path], _Loaded], missing: str) -> _
 
 
 class RunStore:
-    """Paths and atomic reads / writes of one run directory."""
+    """Paths and atomic reads / writes of one run directory.
+
+    Args:
+        root: the run directory (it need not exist yet).
+    """
 
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
@@ -118,12 +132,21 @@ class RunStore:
         return self.root / "test_set.json"
 
     def epoch_dir(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s directory (``epochs/NNNN``).
+
+        Args:
+            epoch: the epoch (0: the untrained agent).
+        """
         return self.root / "epochs" / f"{epoch:04d}"
 
     @classmethod
     def holding(cls, checkpoint: Path) -> tuple[RunStore, int] | None:
         """The run directory ``checkpoint`` is an epoch directory of, and that epoch (None: it
-        is not one, e.g. a loose policy folder)."""
+        is not one, e.g. a loose policy folder).
+
+        Args:
+            checkpoint: a checkpoint directory.
+        """
         epochs = checkpoint.parent
         if epochs.name != "epochs" or not checkpoint.name.isdigit():
             return None
@@ -131,13 +154,27 @@ class RunStore:
         return (store, int(checkpoint.name)) if store.exists() else None
 
     def curriculum_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``curriculum.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "curriculum.json"
 
     def policy_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``policy.zip``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / POLICY_FILE
 
     def actor_path(self, epoch: int) -> Path:
-        """Where a record keeps the actor of ``epoch``'s policy (`gc_lib.rl.actor_file`)."""
+        """Where a record keeps the actor of ``epoch``'s policy (`gc_lib.rl.actor_file`).
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / ACTOR_FILE
 
     @contextmanager
@@ -146,6 +183,9 @@ class RunStore:
 
         A second process gets `RunDirBusy` at once, or with ``wait`` blocks until the first
         releases it.
+
+        Args:
+            wait: block until the lock is free (False: `RunDirBusy` at once).
         """
         created = not self.root.exists()
         self.root.mkdir(parents=True, exist_ok=True)
@@ -164,7 +204,11 @@ class RunStore:
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
     def check_free(self, wait: bool = False) -> None:
-        """Raise `RunDirBusy` if another process holds the lock (``wait``: until it lets go)."""
+        """Raise `RunDirBusy` if another process holds the lock (``wait``: until it lets go).
+
+        Args:
+            wait: block until the lock is free (False: `RunDirBusy` at once).
+        """
         with self.lock(wait):
             pass
 
@@ -177,31 +221,66 @@ class RunStore:
         return _read_record(self.manifest_path, RunManifest.load, missing)
 
     def write_manifest(self, manifest: RunManifest) -> None:
+        """Replace the manifest durably.
+
+        Args:
+            manifest: the run's manifest.
+        """
         write_atomic(self.manifest_path, manifest.model_dump_json(indent=2))
 
     def write_model(self, path: Path, model: BaseModel) -> None:
+        """Write a record as JSON into ``path`` durably.
+
+        Args:
+            path: the file.
+            model: the record.
+        """
         write_atomic(path, model.model_dump_json())
 
     def write_curriculum(self, curriculum: Curriculum) -> Path:
+        """Write the curriculum into its epoch's ``curriculum.json`` durably; returns that path.
+
+        Args:
+            curriculum: an epoch's curriculum.
+        """
         path = self.curriculum_path(curriculum.epoch)
         write_atomic(path, curriculum.to_json())
         return path
 
     def read_curriculum(self, epoch: int) -> Curriculum:
         """Epoch ``epoch``'s curriculum; `RunDirError` (one line, naming the file) if it is
-        missing or unreadable."""
+        missing or unreadable.
+
+        Args:
+            epoch: the epoch.
+        """
         path = self.curriculum_path(epoch)
         return _read_record(path, Curriculum.load, f"run_dir: {path} is missing")
 
     def search_state_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``search_state.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "search_state.json"
 
     def read_search_state(self, epoch: int) -> dict[str, Any] | None:
-        """A method's state after ``epoch`` (None before its first epoch)."""
+        """A method's state after ``epoch`` (None before its first epoch).
+
+        Args:
+            epoch: the epoch.
+        """
         path = self.search_state_path(epoch)
         return json.loads(path.read_text()) if path.exists() else None
 
     def write_search_state(self, epoch: int, state: dict[str, Any]) -> None:
+        """Write a method's state after ``epoch`` durably.
+
+        Args:
+            epoch: the epoch.
+            state: the state, JSON-ready.
+        """
         write_atomic(self.search_state_path(epoch), json.dumps(state))
 
     @property
@@ -209,12 +288,22 @@ class RunStore:
         return self.root / "validation_set.json"
 
     def write_test_set(self, genomes: list[Genome]) -> None:
+        """Write the test scenarios (``test_set.json``).
+
+        Args:
+            genomes: the scenarios, in order.
+        """
         write_genomes(self.test_set_path, genomes)
 
     def read_test_set(self) -> list[Genome]:
         return read_genomes(self.test_set_path)
 
     def write_validation_set(self, genomes: list[Genome]) -> None:
+        """Write the validation scenarios (``validation_set.json``).
+
+        Args:
+            genomes: the scenarios, in order.
+        """
         write_genomes(self.validation_set_path, genomes)
 
     def read_validation_set(self) -> list[Genome]:
@@ -240,40 +329,97 @@ class RunStore:
         )
 
     def ga_stats_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``ga_stats.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "ga_stats.json"
 
     def train_stats_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``train_stats.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "train_stats.json"
 
     def test_failures_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``test_failures.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "test_failures.json"
 
     def write_test_failures(self, epoch: int, indices: list[int]) -> None:
-        """Which test scenarios (indices into the test set) the epoch's policy failed."""
+        """Which test scenarios (indices into the test set) the epoch's policy failed.
+
+        Args:
+            epoch: the epoch.
+            indices: the failed scenarios' indices.
+        """
         write_atomic(self.test_failures_path(epoch), json.dumps(indices))
 
     def read_test_failures(self, epoch: int) -> list[int]:
+        """Which test scenarios (indices into the test set) the epoch's policy failed
+        (empty: no file).
+
+        Args:
+            epoch: the epoch.
+        """
         path = self.test_failures_path(epoch)
         return json.loads(path.read_text()) if path.exists() else []
 
     def curriculum_retest_path(self, epoch: int) -> Path:
+        """Epoch ``epoch``'s ``curriculum_retest.json``.
+
+        Args:
+            epoch: the epoch.
+        """
         return self.epoch_dir(epoch) / "curriculum_retest.json"
 
     def write_curriculum_retest(self, retest: CurriculumRetest) -> None:
-        """The epoch's curriculum as replayed before and after training on it."""
+        """The epoch's curriculum as replayed before and after training on it.
+
+        Args:
+            retest: the retest (its epoch says where it goes).
+        """
         self.write_model(self.curriculum_retest_path(retest.epoch), retest)
 
     def read_curriculum_retest(self, epoch: int) -> CurriculumRetest | None:
+        """Epoch ``epoch``'s curriculum retest (None: not retested).
+
+        Args:
+            epoch: the epoch.
+        """
         path = self.curriculum_retest_path(epoch)
         return CurriculumRetest.model_validate_json(path.read_text()) if path.exists() else None
 
     def write_ga_stats(self, epoch: int, stats: SearchStats) -> None:
+        """Write the epoch's search stats (``ga_stats.json``).
+
+        Args:
+            epoch: the epoch.
+            stats: its search stats.
+        """
         self.write_model(self.ga_stats_path(epoch), stats)
 
     def read_train_stats(self, epoch: int) -> TrainStats:
+        """Epoch ``epoch``'s training stats (``train_stats.json``).
+
+        Args:
+            epoch: the epoch.
+        """
         return TrainStats.model_validate_json(self.train_stats_path(epoch).read_text())
 
     def write_train_stats(self, epoch: int, stats: TrainStats) -> None:
+        """Write the epoch's training stats (``train_stats.json``).
+
+        Args:
+            epoch: the epoch.
+            stats: its training stats.
+        """
         self.write_model(self.train_stats_path(epoch), stats)
 
     def commit_evaluation(
@@ -285,7 +431,15 @@ class RunStore:
         retest: CurriculumRetest | None = None,
     ) -> EpochRecord:
         """Commit ``epoch`` from its evaluation, the search and training stats on disk and the
-        retest of its curriculum (GC-family epochs with one)."""
+        retest of its curriculum (GC-family epochs with one).
+
+        Args:
+            epoch: the epoch (the next after the last committed).
+            evaluation: its policy on the test set.
+            validation: its policy on the validation set (None: the run has none).
+            eval_seconds: the evaluation's wall-clock time.
+            retest: its curriculum's retest (None: none).
+        """
         ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
         train = self.read_train_stats(epoch)
         manifest = self.read_manifest()
@@ -305,7 +459,11 @@ class RunStore:
 
     def commit_epoch(self, record: EpochRecord) -> RunManifest:
         """Append ``record`` to the manifest, then prune the replay buffers of all but the
-        newest `KEPT_BUFFERS` committed epochs (what resume and a rollback need)."""
+        newest `KEPT_BUFFERS` committed epochs (what resume and a rollback need).
+
+        Args:
+            record: the next epoch's record (ValueError unless it follows the last committed).
+        """
         manifest = self.read_manifest()
         if record.epoch != manifest.last_epoch + 1:
             raise ValueError(
@@ -319,7 +477,11 @@ class RunStore:
         return manifest
 
     def has_buffers(self, epoch: int) -> bool:
-        """Whether ``epoch``'s checkpoint can be trained on (its replay buffer is kept)."""
+        """Whether ``epoch``'s checkpoint can be trained on (its replay buffer is kept).
+
+        Args:
+            epoch: the epoch.
+        """
         return (self.epoch_dir(epoch) / f"{POLICY}{BUFFER_SUFFIX}").exists()
 
     def reachable_epochs(self) -> list[int]:
@@ -330,7 +492,12 @@ class RunStore:
     def verify_held_out(self, test_size: int, validation_size: int) -> None:
         """The test set (and, with ``validation_size``, the validation set) are there and whole,
         as every resumed epoch's evaluation needs them: `RunDirError` naming the file, before
-        any training (a resumed epoch would otherwise train, then fail to evaluate)."""
+        any training (a resumed epoch would otherwise train, then fail to evaluate).
+
+        Args:
+            test_size: the run's test-set size.
+            validation_size: its validation-set size (0: no validation set).
+        """
         wanted = [(self.test_set_path, test_size)]
         if validation_size:
             wanted.append((self.validation_set_path, validation_size))
@@ -352,7 +519,11 @@ class RunStore:
 
     def verify_checkpoint(self, epoch: int) -> None:
         """Load ``epoch``'s checkpoint files (policies and replay buffers) once; a file that
-        fails raises `CheckpointError` naming it and the epochs to roll back to."""
+        fails raises `CheckpointError` naming it and the epochs to roll back to.
+
+        Args:
+            epoch: a committed epoch.
+        """
         directory = self.epoch_dir(epoch)
         files = sorted(directory.glob("*.zip")) + sorted(directory.glob(f"*{BUFFER_SUFFIX}"))
         if not files:
@@ -383,6 +554,9 @@ class RunStore:
 
         Raises `RollbackError` (naming what is possible) when ``epoch`` is not committed or its
         replay buffer was pruned.
+
+        Args:
+            epoch: the committed epoch to continue from (0: the untrained agent).
         """
         manifest = self.read_manifest()
         committed = [0, *(r.epoch for r in manifest.epochs)]

@@ -31,7 +31,11 @@ _META = "__actor__"
 
 
 def actor_weights(model: OffPolicyAlgorithm) -> dict[str, np.ndarray]:
-    """The actor's weights by name (see the module docstring for the names)."""
+    """The actor's weights by name (see the module docstring for the names).
+
+    Args:
+        model: an SB3 or SBX agent.
+    """
     policy = model.policy
     if hasattr(policy, "actor_state"):  # SBX: a flax TrainState
         return _flatten(policy.actor_state.params)
@@ -49,7 +53,13 @@ def _flatten(node: Any, prefix: str = "") -> dict[str, np.ndarray]:
 
 
 def save_actor(model: OffPolicyAlgorithm, config: AgentConfig, path: Path) -> None:
-    """Write ``model``'s actor into ``path`` (``actor.npz``) atomically."""
+    """Write ``model``'s actor into ``path`` (``actor.npz``) atomically.
+
+    Args:
+        model: the agent whose actor is written.
+        config: the agent's configuration (its backend, algorithm and layer sizes are recorded).
+        path: the file to write (``actor.npz``).
+    """
     meta = json.dumps(
         {
             "backend": config.backend,
@@ -62,7 +72,11 @@ def save_actor(model: OffPolicyAlgorithm, config: AgentConfig, path: Path) -> No
 
 
 def read_actor(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """(what network, its weights) of an actor file; ValueError (one line) if it is none."""
+    """(what network, its weights) of an actor file; ValueError (one line) if it is none.
+
+    Args:
+        path: an actor file (`save_actor`).
+    """
     try:
         with np.load(path, allow_pickle=False) as archive:
             meta = json.loads(str(archive[_META]))
@@ -74,7 +88,13 @@ def read_actor(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
 def load_actor(config: AgentConfig, path: Path, env: Any) -> OffPolicyAlgorithm:
     """An agent of ``config`` on ``env`` whose actor is the one in ``path``: ValueError (one
-    line) if the file is not an actor of that backend, algorithm and network."""
+    line) if the file is not an actor of that backend, algorithm and network.
+
+    Args:
+        config: the run's agent configuration (backend, algorithm, layer sizes).
+        path: an actor file (`save_actor`).
+        env: an environment with the run's spaces, for the agent to be built on.
+    """
     meta, weights = read_actor(path)
     wanted = {"backend": config.backend, "algorithm": config.algorithm}
     if {k: meta.get(k) for k in wanted} != wanted or meta.get("net_arch") != config.net_arch:

@@ -33,6 +33,14 @@ def make_agent(
     configured backend.
 
     ``cls`` replaces SAC / TD3 by a subclass (RARARL's risk-sensitive agents, SB3 only).
+
+    Args:
+        config: the agent's hyper-parameters, backend and algorithm.
+        env: the vectorised environment it trains on.
+        seed: its random seed.
+        policy_kwargs: added to the policy's keyword arguments (``net_arch`` and ``activation_fn``
+            come from ``config``; None: nothing added).
+        cls: a subclass of the configured algorithm (None: SAC / TD3 of the backend).
     """
     chosen = backend(config.backend)
     common = {
@@ -64,7 +72,14 @@ def make_agent(
 def save_checkpoint(
     model: OffPolicyAlgorithm, directory: Path, *, with_buffer: bool, name: str = POLICY
 ) -> None:
-    """Write ``name``.zip (and ``name``.buffer.pkl) into ``directory`` atomically."""
+    """Write ``name``.zip (and ``name``.buffer.pkl) into ``directory`` atomically.
+
+    Args:
+        model: the agent to save.
+        directory: the checkpoint directory.
+        with_buffer: also save its replay buffer.
+        name: the agent's file name (``policy``, ``adversary``, a POET pair's agent).
+    """
     with replacing(directory / f"{name}.zip") as tmp:
         model.save(tmp)
     if with_buffer:
@@ -82,7 +97,16 @@ def load_agent(
     cls: type[OffPolicyAlgorithm] | None = None,
 ) -> OffPolicyAlgorithm:
     """Load agent ``name`` of a checkpoint directory (with its replay buffer if asked), on the
-    configured backend and algorithm (``cls``: a subclass of it)."""
+    configured backend and algorithm (``cls``: a subclass of it).
+
+    Args:
+        config: the run's agent configuration (backend, algorithm).
+        directory: the checkpoint directory.
+        env: the environment it is loaded on (None: none, for playing it only).
+        with_buffer: also load its replay buffer.
+        name: the agent's file name (``policy``, ``adversary``, a POET pair's agent).
+        cls: a subclass of the configured algorithm to load with (None: SAC / TD3 of the backend).
+    """
     loader = cls or backend(config.backend).algorithm(config.algorithm)
     model = loader.load(directory / f"{name}.zip", env=env, device="cpu")
     if with_buffer:
@@ -92,7 +116,11 @@ def load_agent(
 
 def load_policy_file(path: Path) -> OffPolicyAlgorithm:
     """Load a policy zip of either backend; the zip says which backend and algorithm wrote it
-    (`gc_lib.rl.backends.zip_identity`). ValueError (one line) if it is not a SAC or TD3 policy."""
+    (`gc_lib.rl.backends.zip_identity`). ValueError (one line) if it is not a SAC or TD3 policy.
+
+    Args:
+        path: a policy zip (``policy.zip``).
+    """
     backend_id, algorithm = zip_identity(path)
     try:
         return backend(backend_id).algorithm(algorithm).load(path, device="cpu")

@@ -43,6 +43,11 @@ class Backend:
     activation: Any
 
     def algorithm(self, name: str) -> type[OffPolicyAlgorithm]:
+        """The class of algorithm ``name`` (KeyError for none).
+
+        Args:
+            name: ``sac`` or ``td3``.
+        """
         return self.algorithms[name]
 
 
@@ -66,7 +71,11 @@ def _sbx() -> Backend:
 
 
 def backend(name: BackendId | str) -> Backend:
-    """The backend called ``name`` (``sb3`` or ``sbx``)."""
+    """The backend called ``name`` (``sb3`` or ``sbx``).
+
+    Args:
+        name: the backend's id (ValueError for another).
+    """
     if name == "sb3":
         return _sb3()
     if name == "sbx":
@@ -89,7 +98,11 @@ class PolicyFile:
 def policy_file(path: Path) -> PolicyFile:
     """The backend, algorithm, network shape and spaces of a policy zip, from the ``data``
     record SB3 and SBX write into it (the policy class, e.g. ``sbx.sac.policies`` ->
-    ``("sbx", "sac")``). ValueError (one line) if it is not a SAC or TD3 policy file."""
+    ``("sbx", "sac")``). ValueError (one line) if it is not a SAC or TD3 policy file.
+
+    Args:
+        path: a policy zip.
+    """
     try:
         with zipfile.ZipFile(path) as archive:
             data = json.loads(archive.read("data"))
@@ -120,6 +133,10 @@ def _shape(space: Any) -> tuple[int, ...] | None:
 
 
 def zip_identity(path: Path) -> tuple[str, str]:
-    """``(backend, algorithm)`` of a policy zip (`policy_file`). ValueError if it is not one."""
+    """``(backend, algorithm)`` of a policy zip (`policy_file`). ValueError if it is not one.
+
+    Args:
+        path: a policy zip.
+    """
     info = policy_file(path)
     return info.backend, info.algorithm

@@ -17,7 +17,11 @@ from schemas.results import EvaluationResult
 
 
 def summarize(results: Sequence[EpisodeResult]) -> EvaluationResult:
-    """Failure rate (binomial standard error and Wilson 95% interval) and reward (mean, s.e.)."""
+    """Failure rate (binomial standard error and Wilson 95% interval) and reward (mean, s.e.).
+
+    Args:
+        results: the episodes (not empty: ValueError).
+    """
     n = len(results)
     if n == 0:
         raise ValueError("cannot summarise zero episodes")
@@ -48,7 +52,15 @@ def play(
 ) -> list[list[EpisodeResult]]:
     """Each ``(policy, scenarios)`` job played on one `RolloutPool` of at most ``envs``
     environments, made with ``env_options`` (`gc_lib.benchmarks.options.env_kwargs`): the one
-    way the stages, the promotion gate and the CLI roll policies out on scenario sets."""
+    way the stages, the promotion gate and the CLI roll policies out on scenario sets.
+
+    Args:
+        benchmark: the benchmark played (a built-in one or a gymnasium id).
+        jobs: ``(policy, scenarios)`` pairs, played in order; one list of results each, in the order
+            of its scenarios.
+        env_options: the environments' keyword arguments (None: the benchmark's defaults).
+        envs: the most environments the pool runs at once.
+    """
     largest = max((len(scenarios) for _, scenarios in jobs), default=0)
     if largest == 0:
         return [[] for _ in jobs]
@@ -63,5 +75,13 @@ def evaluate(
     env_options: dict[str, Any] | None = None,
     envs: int = 100,
 ) -> EvaluationResult:
-    """`summarize` of ``policy`` on ``scenarios``."""
+    """`summarize` of ``policy`` on ``scenarios``.
+
+    Args:
+        benchmark: the benchmark played (a built-in one or a gymnasium id).
+        policy: the policy played.
+        scenarios: the scenarios, one episode each.
+        env_options: the environments' keyword arguments (None: the benchmark's defaults).
+        envs: the most environments run at once.
+    """
     return summarize(play(benchmark, [(policy, scenarios)], env_options, envs)[0])

@@ -37,7 +37,12 @@ POLICY_ROWS = 128
 
 def act(policy: Policy, observations: np.ndarray) -> np.ndarray:
     """``policy``'s actions for ``observations``, computed in blocks of `POLICY_ROWS` rows (a
-    short block padded with copies of its first row); one action per observation."""
+    short block padded with copies of its first row); one action per observation.
+
+    Args:
+        policy: the batch policy.
+        observations: the observations, one row each (not empty: ValueError).
+    """
     rows = len(observations)
     if rows == 0:
         raise ValueError("act: no observations")
@@ -52,7 +57,12 @@ def act(policy: Policy, observations: np.ndarray) -> np.ndarray:
 
 
 class SB3Policy:
-    """The deterministic (or stochastic) action of a Stable-Baselines3 model, batched."""
+    """The deterministic (or stochastic) action of a Stable-Baselines3 model, batched.
+
+    Args:
+        model: an SB3 or SBX agent.
+        deterministic: its deterministic action (False: sampled, with its exploration noise).
+    """
 
     def __init__(self, model: BaseAlgorithm, deterministic: bool = True) -> None:
         self.model = model

@@ -24,7 +24,13 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 
 def recent_indices(buffer: ReplayBuffer, added: int, size: int) -> np.ndarray:
-    """``size`` buffer positions drawn uniformly from the ``added`` newest transitions."""
+    """``size`` buffer positions drawn uniformly from the ``added`` newest transitions.
+
+    Args:
+        buffer: the replay buffer (one environment).
+        added: how many of its newest transitions to draw from.
+        size: how many positions to draw.
+    """
     back = np.random.randint(0, added, size=size)
     return (buffer.pos - 1 - back) % buffer.buffer_size
 
@@ -33,7 +39,13 @@ def recent_indices(buffer: ReplayBuffer, added: int, size: int) -> np.ndarray:
 def recent_replay(model: OffPolicyAlgorithm, share: float) -> Iterator[None]:
     """Within the block, ``model`` samples ``share`` of each batch from the transitions it adds
     in the block (none yet: the whole batch uniform, as SB3 does). ``share`` 0 leaves
-    sampling (and its random stream) exactly SB3's."""
+    sampling (and its random stream) exactly SB3's.
+
+    Args:
+        model: the agent, its buffer SB3's ``ReplayBuffer`` with one environment (ValueError
+            otherwise, where ``share`` is above 0).
+        share: the share of each batch from the block's transitions, in [0, 1] (ValueError outside).
+    """
     if not 0.0 <= share <= 1.0:
         raise ValueError(f"recent_replay_share must be in [0, 1], got {share}")
     buffer = model.replay_buffer

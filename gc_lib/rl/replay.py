@@ -79,6 +79,14 @@ def replay_genome(
     run's environments were made with (a gymnasium environment's failure spec).
     ``render_to``: a GIF of the episode in real time (see the module docstring); rendering
     does not change the trajectory.
+
+    Args:
+        genome: the scenario played.
+        policy: the policy that plays it.
+        max_episode_steps: the step budget (None: the benchmark's).
+        render_to: where the GIF goes (None: no rendering; `RenderError` where this machine cannot
+            draw).
+        env_options: the run's other environment keyword arguments (None: none).
     """
     options = dict(env_options or {})
     if max_episode_steps is not None:
@@ -158,13 +166,25 @@ def _render_failure(benchmark: str, error: Exception) -> str:
 
 def gif_stride(steps_per_second: float, gif_fps: int = GIF_FPS) -> int:
     """Render every this-many steps: the smallest stride showing at most ``gif_fps`` frames
-    per second of episode time (50 steps/s → 2, 125 → 5, 25 or fewer → 1)."""
+    per second of episode time (50 steps/s → 2, 125 → 5, 25 or fewer → 1).
+
+    Args:
+        steps_per_second: the environment's steps per second of episode time.
+        gif_fps: the most GIF frames per second.
+    """
     return max(1, math.ceil(steps_per_second / gif_fps - 1e-9))
 
 
 def write_gif(frames: list[np.ndarray], path: Path, frame_ms: float, downscale: int = 2) -> Path:
     """Write ``frames``, ``downscale`` times smaller, as a looping GIF showing each frame for
-    ``frame_ms`` milliseconds."""
+    ``frame_ms`` milliseconds.
+
+    Args:
+        frames: the frames, RGB arrays of one shape.
+        path: the GIF file (its directory is made where missing).
+        frame_ms: how long each frame shows, in milliseconds.
+        downscale: the factor each side is shrunk by (every ``downscale``-th pixel kept).
+    """
     import imageio.v3 as iio  # here: only a render needs it
 
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -71,6 +71,11 @@ class RolloutPool:
 
     Use it as a context manager (``with RolloutPool(...) as pool:``) so that its environments
     are closed even when a rollout raises.
+
+    Args:
+        benchmark: the benchmark (a built-in one or a gymnasium id).
+        n_envs: how many environments (ValueError below 1).
+        **env_kwargs: what every environment is made with (`gc_lib.benchmarks.options.env_kwargs`).
     """
 
     def __init__(self, benchmark: str, n_envs: int, **env_kwargs: Any) -> None:
@@ -107,7 +112,14 @@ class RolloutPool:
         policy: Policy,
         progress: ProgressFn | None = None,
     ) -> list[EpisodeResult]:
-        """One episode per genome; results in the order of ``genomes``."""
+        """One episode per genome; results in the order of ``genomes``.
+
+        Args:
+            genomes: the scenarios, one episode each.
+            policy: the frozen policy that plays them.
+            progress: called as ``progress(done, total)`` each time an episode ends
+                (None: not called).
+        """
         n = len(self.envs)
         total = len(genomes)
         results: list[EpisodeResult | None] = [None] * total

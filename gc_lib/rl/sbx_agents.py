@@ -57,6 +57,15 @@ class SAC(sbx.SAC):
         episode_start: Any = None,
         deterministic: bool = False,
     ) -> tuple[np.ndarray, Any]:
+        """SBX's ``predict``; the stochastic action of a plain observation (no gSDE) in one compiled
+        call.
+
+        Args:
+            observation: one observation or a batch of them.
+            state: passed through (no recurrent policies here).
+            episode_start: passed to SBX's ``predict`` where it acts.
+            deterministic: the deterministic action (SBX's own ``predict``).
+        """
         if deterministic or self.use_sde or isinstance(observation, dict):
             return super().predict(observation, state, episode_start, deterministic)
         obs = np.asarray(observation, dtype=np.float32)
@@ -67,6 +76,11 @@ class SAC(sbx.SAC):
         return (actions[0] if single else actions), state
 
     def set_random_seed(self, seed: int | None = None) -> None:
+        """SBX's ``set_random_seed``, and the policy's JAX keys from ``seed + 1``.
+
+        Args:
+            seed: the seed (None: SBX's behaviour, the policy's keys unchanged).
+        """
         super().set_random_seed(seed)
         _reseed_policy(self, seed)
 
@@ -75,5 +89,10 @@ class TD3(sbx.TD3):
     """SBX's TD3, its policy's key reseeded with the algorithm's."""
 
     def set_random_seed(self, seed: int | None = None) -> None:
+        """SBX's ``set_random_seed``, and the policy's JAX keys from ``seed + 1``.
+
+        Args:
+            seed: the seed (None: SBX's behaviour, the policy's keys unchanged).
+        """
         super().set_random_seed(seed)
         _reseed_policy(self, seed)

@@ -28,31 +28,51 @@ _SPLIT_BASE: dict[str, int] = {"test": TEST_SEED_BASE, "validation": VALIDATION_
 
 
 class ScenarioSampler:
-    """Draws random genomes of one benchmark (owns one environment to realise them)."""
+    """Draws random genomes of one benchmark (owns one environment to realise them).
+
+    Args:
+        benchmark: the benchmark (a built-in one or a gymnasium id), made with its default options.
+    """
 
     def __init__(self, benchmark: str) -> None:
         self.benchmark = benchmark
         self._env = make_env(benchmark)
 
     def genome(self, seed: int) -> Genome:
-        """The random scenario of ``seed``, with all its draws as genes."""
+        """The random scenario of ``seed``, with all its draws as genes.
+
+        Args:
+            seed: the genome's seed.
+        """
         empty = Genome(benchmark=self.benchmark, seed=seed)  # type: ignore[arg-type]
         self._env.reset(options={"genome": empty})
         return self._env.recorded_genome()
 
     def random(self, rng: np.random.Generator) -> Genome:
-        """A random scenario with a fresh seed from ``rng``."""
+        """A random scenario with a fresh seed from ``rng``.
+
+        Args:
+            rng: draws the seed (`gc_lib.genome.seeding.genome_seed`).
+        """
         return self.genome(genome_seed(rng))
 
     def realise(self, genome: Genome) -> Genome:
         """The scenario ``genome`` draws at reset: one gene per draw (fallback draws included,
-        unused genes dropped). Every benchmark here draws its whole scenario at reset."""
+        unused genes dropped). Every benchmark here draws its whole scenario at reset.
+
+        Args:
+            genome: a genome of the sampler's benchmark.
+        """
         self._env.reset(options={"genome": genome})
         return self._env.recorded_genome()
 
     def describe(self, genome: Genome) -> str:
         """What the scenario does, in words, from the benchmark's reset info: its actuator
-        failure (``main_engine at 63 % from step 47``); empty if the benchmark says none."""
+        failure (``main_engine at 63 % from step 47``); empty if the benchmark says none.
+
+        Args:
+            genome: a genome of the sampler's benchmark.
+        """
         _, info = self._env.reset(options={"genome": genome})
         return failure_text(info)
 
@@ -67,7 +87,11 @@ class ScenarioSampler:
 
 def failure_text(info: dict[str, Any]) -> str:
     """An actuator failure of reset info (``failure_step``, ``failure_severity`` and the failed
-    part's name under ``failure_<part>``) in words; empty without one."""
+    part's name under ``failure_<part>``) in words; empty without one.
+
+    Args:
+        info: a scenario environment's reset info.
+    """
     parts = [k for k in info if k.startswith("failure_") and k not in _FAILURE_NUMBERS]
     if not parts or not info.keys() >= _FAILURE_NUMBERS:
         return ""
@@ -83,6 +107,11 @@ def validation_scenarios(benchmark: str, run_seed: int, size: int) -> list[Genom
 
     Their seeds come from the run's own stream, below the test seeds: selecting on them never
     looks at the test set.
+
+    Args:
+        benchmark: the benchmark.
+        run_seed: the run's seed (its ``evaluation`` stream draws the seeds).
+        size: how many scenarios.
     """
     rng = stream(run_seed, "evaluation", 0)
     return [Genome(benchmark=benchmark, seed=genome_seed(rng)) for _ in range(size)]  # type: ignore[arg-type]
@@ -95,6 +124,11 @@ def held_out_scenarios(benchmark: str, size: int, split: HeldOutSplit = "test") 
     The same for every method and run seed, so their failure rates are directly comparable; a
     larger test set extends a smaller one. The validation set (which selects a run's policy)
     shares no scenario with the test set (which scores it).
+
+    Args:
+        benchmark: the benchmark.
+        size: how many scenarios.
+        split: ``"test"`` or ``"validation"``.
     """
     sampler = ScenarioSampler(benchmark)
     try:
@@ -106,7 +140,13 @@ def held_out_scenarios(benchmark: str, size: int, split: HeldOutSplit = "test") 
 def gate_scenarios(benchmark: str, stream_index: int, size: int) -> list[Genome]:
     """The scenarios of promotion gate stream ``stream_index`` (`gc_lib.genome.seeding`): a
     fresh held-out set for every gate, shared with no training, test, validation or other
-    gate's scenario."""
+    gate's scenario.
+
+    Args:
+        benchmark: the benchmark.
+        stream_index: the gate stream (`gc_lib.genome.seeding.gate_seed`).
+        size: how many scenarios (at most ``GATE_STREAM``).
+    """
     sampler = ScenarioSampler(benchmark)
     try:
         return [sampler.genome(gate_seed(stream_index, i)) for i in range(size)]
@@ -115,7 +155,12 @@ def gate_scenarios(benchmark: str, stream_index: int, size: int) -> list[Genome]
 
 
 def realise_all(benchmark: str, genomes: Sequence[Genome]) -> list[Genome]:
-    """`ScenarioSampler.realise` of each genome, with one environment."""
+    """`ScenarioSampler.realise` of each genome, with one environment.
+
+    Args:
+        benchmark: the benchmark of the genomes.
+        genomes: the genomes, realised in order.
+    """
     sampler = ScenarioSampler(benchmark)
     try:
         return [sampler.realise(g) for g in genomes]

@@ -37,7 +37,12 @@ class ScenarioSchedule(Protocol):
 
 
 class CurriculumSchedule:
-    """A curriculum's genomes, one per episode, in ``order`` (default: as given), cycling."""
+    """A curriculum's genomes, one per episode, in ``order`` (default: as given), cycling.
+
+    Args:
+        genomes: the curriculum (not empty: ValueError).
+        order: a permutation of its indices, the order they are served in (None: as given).
+    """
 
     def __init__(self, genomes: Sequence[Genome], order: Sequence[int] | None = None) -> None:
         if not genomes:
@@ -70,7 +75,12 @@ class CurriculumSchedule:
 
 
 class RandomSchedule:
-    """A fresh random scenario of the benchmark every episode (the ``base`` method)."""
+    """A fresh random scenario of the benchmark every episode (the ``base`` method).
+
+    Args:
+        sampler: draws the scenarios.
+        rng: draws their seeds.
+    """
 
     def __init__(self, sampler: ScenarioSampler, rng: np.random.Generator) -> None:
         self.sampler = sampler
@@ -85,7 +95,14 @@ class RandomSchedule:
 
 class MixedSchedule:
     """Each episode a fresh random scenario with probability ``share``, else the curriculum's
-    next one (prioritized level replay's mix of new and replayed levels)."""
+    next one (prioritized level replay's mix of new and replayed levels).
+
+    Args:
+        curriculum: the curriculum's schedule.
+        fresh: the random scenarios' schedule.
+        share: the chance of a fresh scenario, in [0, 1) (ValueError outside).
+        rng: draws the choice each episode.
+    """
 
     def __init__(
         self,
@@ -115,7 +132,11 @@ class MixedSchedule:
 
 
 def curriculum_of(schedule: ScenarioSchedule) -> CurriculumSchedule | None:
-    """The curriculum a schedule plays from, if any."""
+    """The curriculum a schedule plays from, if any.
+
+    Args:
+        schedule: a schedule (a `CurriculumSchedule`, a `MixedSchedule`'s curriculum, else None).
+    """
     if isinstance(schedule, CurriculumSchedule):
         return schedule
     if isinstance(schedule, MixedSchedule):
@@ -124,7 +145,12 @@ def curriculum_of(schedule: ScenarioSchedule) -> CurriculumSchedule | None:
 
 
 class ScheduledScenarios(gym.Wrapper):
-    """Plays one scheduled genome per episode; keeps training-side statistics."""
+    """Plays one scheduled genome per episode; keeps training-side statistics.
+
+    Args:
+        env: a scenario environment (reset with ``options={"genome": ...}``).
+        schedule: gives each episode's genome.
+    """
 
     def __init__(self, env: gym.Env, schedule: ScenarioSchedule) -> None:
         super().__init__(env)
@@ -140,12 +166,23 @@ class ScheduledScenarios(gym.Wrapper):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         # ``seed`` (SB3 passes one after set_random_seed) is ignored: the genome is the scenario.
+        """The schedule's next genome, played (gymnasium's ``Env.reset``).
+
+        Args:
+            seed: ignored: the genome is the scenario (SB3 passes one after ``set_random_seed``).
+            options: ignored: the schedule says the genome.
+        """
         genome = self.schedule.next()
         self._fresh = True
         self._return = 0.0
         return self.env.reset(options={"genome": genome})
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The environment's step, counted in the training statistics (gymnasium's ``Env.step``).
+
+        Args:
+            action: the agent's action.
+        """
         if self._fresh:
             self._fresh = False
             self.schedule.started()

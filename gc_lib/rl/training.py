@@ -62,12 +62,21 @@ class _Progress(BaseCallback):
 
 
 def scheduled_env(config: RunConfig, schedule: ScenarioSchedule) -> ScheduledScenarios:
-    """The run's training environment, playing ``schedule``'s scenarios."""
+    """The run's training environment, playing ``schedule``'s scenarios.
+
+    Args:
+        config: the run's configuration (its benchmark and environment options).
+        schedule: gives each episode's genome.
+    """
     return ScheduledScenarios(make_env(config.benchmark, **env_kwargs(config)), schedule)
 
 
 def epoch_zero_env(config: RunConfig) -> ScheduledScenarios:
-    """The environment an untrained agent is built on (its spaces; it never steps it)."""
+    """The environment an untrained agent is built on (its spaces; it never steps it).
+
+    Args:
+        config: the run's configuration (its benchmark and environment options).
+    """
     schedule = RandomSchedule(ScenarioSampler(config.benchmark), np.random.default_rng(0))
     return scheduled_env(config, schedule)
 
@@ -79,12 +88,26 @@ def fresh_agent(
     policy_kwargs: dict[str, Any] | None = None,
     cls: type[OffPolicyAlgorithm] | None = None,
 ) -> OffPolicyAlgorithm:
-    """An untrained agent of the run's configuration on ``env``."""
+    """An untrained agent of the run's configuration on ``env``.
+
+    Args:
+        config: the run's configuration (its agent's).
+        env: the environment the agent is built on.
+        seed: the agent's seed.
+        policy_kwargs: added to the policy's keyword arguments (None: nothing added;
+            `gc_lib.rl.agents.make_agent`).
+        cls: a subclass of the algorithm (RARARL's risk-sensitive agents; None: the configured one).
+    """
     return make_agent(config.agent, DummyVecEnv([lambda: env]), seed, policy_kwargs, cls)
 
 
 def initial_checkpoint(config: RunConfig, directory: Path) -> None:
-    """The untrained agent of a run (epoch 0), with an empty replay buffer."""
+    """The untrained agent of a run (epoch 0), with an empty replay buffer.
+
+    Args:
+        config: the run's configuration.
+        directory: the checkpoint directory it is written to (``policy.zip`` and its buffer).
+    """
     env = epoch_zero_env(config)
     save_checkpoint(
         fresh_agent(config, env, agent_seed(config.seed, 0)), directory, with_buffer=True
@@ -137,7 +160,11 @@ def warm_start_source(config: RunConfig, source: Path) -> Path:
 
 def space_shapes(config: RunConfig) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """The run's observation and action shapes, from one environment made once per process
-    for each benchmark and environment options (the checks before a run all ask)."""
+    for each benchmark and environment options (the checks before a run all ask).
+
+    Args:
+        config: the run's configuration (its benchmark and environment options).
+    """
     return _space_shapes(config.benchmark, json.dumps(env_record(config), sort_keys=True))
 
 
@@ -153,7 +180,11 @@ def _space_shapes(benchmark: str, options: str) -> tuple[tuple[int, ...], tuple[
 def replay_bytes(config: RunConfig) -> int:
     """The bytes of the replay buffer SB3 (and SBX) allocate for the run's agent: per
     transition, its observation and the next one, its action, and reward, done and timeout
-    flags, each float32, times ``agent.buffer_size``."""
+    flags, each float32, times ``agent.buffer_size``.
+
+    Args:
+        config: the run's configuration.
+    """
     return config.agent.buffer_size * _transition_bytes(config)
 
 
@@ -165,7 +196,11 @@ def _transition_bytes(config: RunConfig) -> int:
 def check_memory(config: RunConfig) -> None:
     """ValueError (one line, naming ``agent.buffer_size`` and what fits) if the run's replay
     buffer would take more than the machine's memory: a buffer is allocated at once, so a
-    size too large fails with a MemoryError after the run directory is made."""
+    size too large fails with a MemoryError after the run directory is made.
+
+    Args:
+        config: the run's configuration.
+    """
     needed, available = replay_bytes(config), memory_bytes()
     if needed > available:
         raise ValueError(
@@ -180,7 +215,13 @@ def warm_start_checkpoint(config: RunConfig, source: Path, directory: Path) -> s
     checkpoint ``source`` with its replay buffer, or, where it kept none (a run keeps its
     newest two epochs' only), a buffer refilled by `refill_buffer` with
     ``agent.learning_starts`` steps of the policy itself on random scenarios of the benchmark.
-    Returns what it carried over, for the log."""
+    Returns what it carried over, for the log.
+
+    Args:
+        config: the configuration of the run being warm-started.
+        source: the checkpoint directory it starts from (checked by `warm_start_source`).
+        directory: the checkpoint directory of its epoch 0.
+    """
     warm_start_source(config, source)
     buffer = source / f"{POLICY}{BUFFER_SUFFIX}"
     if buffer.exists():
@@ -208,6 +249,11 @@ def refill_buffer(model: OffPolicyAlgorithm, steps: int, seed: int) -> None:
     would start on the first few transitions, which can undo what it learned (measured: a
     LunarLander policy at 3.0 % test failures, continued without its buffer, was at 100 % and
     29.5 % after one epoch in two runs; docs/results/lunar-lander-paired/empty-buffer).
+
+    Args:
+        model: the loaded agent, on the environment to play (its buffer empty).
+        steps: environment steps to play.
+        seed: reseeds the agent first.
     """
     model.set_random_seed(seed)
     learning_starts = model.learning_starts
@@ -249,6 +295,15 @@ def learn_steps(
     before ``learning_starts`` (``agent.warmup_actions="heuristic"``). It is set on the model
     for this call only, so no checkpoint holds it. ``recent_share``: the share of each
     gradient batch drawn from this call's own transitions (`gc_lib.rl.recent_replay`).
+
+    Args:
+        model: the agent, on its training environment.
+        steps: environment steps to train.
+        seed: reseeds the agent first (`gc_lib.genome.seeding.agent_seed`).
+        progress: called with ``(steps done, steps)`` about ten times (None: not called).
+        warmup: the batch policy acting before ``learning_starts`` (None: SB3's uniform random
+            actions).
+        recent_share: the share of each batch from this call's transitions (0: SB3's sampling).
     """
     model.set_random_seed(seed)
     callback = _Progress(steps, progress) if progress is not None else None
@@ -276,14 +331,26 @@ def _learn_after_warmup(
 
 
 def warmup_policy(config: RunConfig) -> Policy | None:
-    """The controller whose actions fill the warm-up steps (None: SB3's random actions)."""
+    """The controller whose actions fill the warm-up steps (None: SB3's random actions).
+
+    Args:
+        config: the run's configuration (``agent.warmup_actions`` and the benchmark).
+    """
     return controller(config.benchmark) if config.agent.warmup_actions == "heuristic" else None
 
 
 def train_stats(
     env: ScheduledScenarios, steps: int, total_steps: int, start: float, adversary_steps: int = 0
 ) -> TrainStats:
-    """What an epoch's training on ``env`` did (``start``: its ``time.perf_counter()``)."""
+    """What an epoch's training on ``env`` did (``start``: its ``time.perf_counter()``).
+
+    Args:
+        env: the epoch's training environment.
+        steps: the steps the epoch trained.
+        total_steps: the agent's step counter after the epoch.
+        start: the epoch's start, a ``time.perf_counter()`` reading.
+        adversary_steps: the steps an adversary trained this epoch (0: none).
+    """
     return TrainStats(
         steps=steps,
         episodes=env.episodes,
@@ -299,6 +366,11 @@ def train_stats(
 
 
 def require_checkpoint(directory: Path) -> None:
+    """FileNotFoundError unless ``directory`` holds a checkpoint (its ``policy.zip``).
+
+    Args:
+        directory: a checkpoint directory.
+    """
     if not (directory / POLICY_FILE).exists():
         raise FileNotFoundError(f"no checkpoint in {directory}")
 
@@ -354,7 +426,16 @@ def train_epoch(
     output: Path,
     progress: ProgressFn | None = None,
 ) -> TrainStats:
-    """Train ``config.steps_per_epoch`` steps from checkpoint ``previous`` into ``output``."""
+    """Train ``config.steps_per_epoch`` steps from checkpoint ``previous`` into ``output``.
+
+    Args:
+        config: the run's configuration.
+        epoch: the epoch (its agent seed, `gc_lib.genome.seeding.agent_seed`).
+        schedule: gives each training episode's genome.
+        previous: the checkpoint directory to continue from.
+        output: the checkpoint directory the trained agent is written to.
+        progress: called with ``(steps done, steps)`` about ten times (None: not called).
+    """
     require_checkpoint(previous)
     start = time.perf_counter()
     env = scheduled_env(config, schedule)

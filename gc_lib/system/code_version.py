@@ -14,7 +14,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def code_version(root: Path = ROOT) -> str:
     """The git commit of ``root`` (``+dirty`` when tracked files have uncommitted changes), or
-    ``package genetic-curriculum <version>`` where the code is not a git checkout."""
+    ``package genetic-curriculum <version>`` where the code is not a git checkout.
+
+    Args:
+        root: the source tree (default: this project's, `ROOT`).
+    """
     try:
         commit = _git(root, "rev-parse", "HEAD")
         dirty = _git(root, "status", "--porcelain", "--untracked-files=no")

@@ -25,7 +25,11 @@ def _fsync(path: Path) -> None:
 @contextmanager
 def replacing(path: Path) -> Iterator[Path]:
     """Yield a temporary path to write ``path``'s new content to; on success it replaces
-    ``path`` durably, on an exception it is removed and ``path`` is left as it was."""
+    ``path`` durably, on an exception it is removed and ``path`` is left as it was.
+
+    Args:
+        path: the file to replace (its directory is created where missing).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
     try:
@@ -39,6 +43,11 @@ def replacing(path: Path) -> Iterator[Path]:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Replace ``path``'s content with ``text`` durably."""
+    """Replace ``path``'s content with ``text`` durably.
+
+    Args:
+        path: the file to replace (its directory is created where missing).
+        text: its new content.
+    """
     with replacing(path) as tmp:
         tmp.write_text(text)

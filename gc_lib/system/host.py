@@ -24,7 +24,12 @@ def host_description(cpuinfo: Path = CPUINFO) -> str:
     <version>, ...``: the CPU as the kernel names it, with its family and model numbers where
     it gives them (a name such as "AMD EPYC" covers several generations), or
     ``platform.processor()`` where there is no ``/proc/cpuinfo``; then the installed versions
-    of the numerical libraries a training runs on."""
+    of the numerical libraries a training runs on.
+
+    Args:
+        cpuinfo: the kernel's CPU description to read (default ``/proc/cpuinfo``; unreadable:
+            ``platform.processor()`` names the CPU).
+    """
     model, flags = _cpu(cpuinfo)
     machine = [model or platform.processor() or "unknown CPU", platform.machine()]
     widest = next((name for name in VECTOR_SETS if name in flags), None)
