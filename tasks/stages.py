@@ -234,9 +234,19 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
 @task(name="evaluate-epoch", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
 def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     """Test- and validation-set evaluation of the epoch's policy; commits the epoch, then logs
-    it to MLflow (exactly once, see `tracking.log_epochs_once`)."""
+    it to MLflow (exactly once, see `tracking.log_epochs_once`). Idempotent under its own
+    retry: an attempt that failed after committing the epoch (MLflow or its database away while
+    it logged) is followed by one that finds the epoch committed and only logs it (its renders,
+    if any, are not made again)."""
     logger = get_run_logger()
     store, config = run_context(handle)
+    committed = {e.epoch: e for e in store.read_manifest().epochs}.get(epoch)
+    if committed is not None:
+        logger.info(
+            "epoch %d/%d was committed by an attempt before: logging it", epoch, config.epochs
+        )
+        tracking.log_epochs_once(handle.mlflow_run_id, [committed], store)
+        return committed
     start = time.perf_counter()
     policy = epoch_policy(config, store, epoch)
     jobs = [(policy, store.read_test_set()), (policy, store.read_validation_set())]

@@ -469,6 +469,20 @@ def test_secret_files_are_never_readable_by_others_not_even_briefly(tmp_path: Pa
     assert not list(tmp_path.glob(".secret.env.*"))  # no temporary left behind
 
 
+def test_a_crashed_writes_temporary_file_is_replaced_not_fatal(tmp_path: Path) -> None:
+    """A container restarts as PID 1 every time: the temporary file a crash left under its
+    name must not stop the next write (it raised FileExistsError at every restart)."""
+    from stack.credentials import write_private
+
+    stale = tmp_path / f".secret.env.{os.getpid()}.tmp"
+    stale.write_text("HALF=")
+    stale.chmod(0o644)
+    write_private(tmp_path / "secret.env", "X=1\n")
+    assert (tmp_path / "secret.env").read_text() == "X=1\n"
+    assert (tmp_path / "secret.env").stat().st_mode & 0o777 == 0o600
+    assert not stale.exists()
+
+
 def test_a_relative_stack_directory_is_made_absolute(tmp_path: Path, monkeypatch) -> None:
     """PostgreSQL resolves its socket directory from its data directory: a relative
     ``.stack`` (the CLI's default) would make it fail to start."""
