@@ -52,10 +52,44 @@ def _loopback(host: str | None) -> bool:
         return False
 
 
+TLS_FILES = ("ca-file", "client.cert", "client.key")
+"""The Dask settings (``distributed.comm.tls.*``) a TLS connection to a scheduler needs."""
+
+
+def _scheme(address: str) -> str:
+    return urlparse(address).scheme if "://" in address else "tcp"
+
+
+def check_tls(address: str) -> None:
+    """A scheduler on another machine is reached over TLS with certificates, or refused: its
+    workers receive the servers' endpoints and credentials as task arguments, which plain
+    ``tcp://`` carries in clear, and Dask authenticates no one by itself. Looks at the
+    address string and Dask's configuration only (no connection is tried)."""
+    if _scheme(address) != "tls":
+        raise ConfigError(
+            f"address: {address} is on another machine and would carry the servers' "
+            "credentials to its workers in clear; use a tls:// scheduler with certificates "
+            "(Dask's distributed.comm.tls.ca-file, client.cert and client.key, e.g. "
+            "DASK_DISTRIBUTED__COMM__TLS__CA_FILE) or a cluster on this machine"
+        )
+    missing = [key for key in TLS_FILES if not dask.config.get(f"distributed.comm.tls.{key}")]
+    if missing:
+        names = ", ".join(f"distributed.comm.tls.{key}" for key in missing)
+        raise ConfigError(f"address: {address} is TLS, but Dask's {names} is not set")
+    absent = [
+        str(dask.config.get(f"distributed.comm.tls.{key}"))
+        for key in TLS_FILES
+        if not Path(str(dask.config.get(f"distributed.comm.tls.{key}"))).is_file()
+    ]
+    if absent:
+        raise ConfigError(f"address: TLS file {absent[0]} does not exist")
+
+
 def check_cluster(address: str | None) -> None:
     """An existing Dask cluster writes to the servers from its workers: `ConfigError` unless
-    the tracking URI is a server, and, for a cluster on other machines, unless neither server
-    is given by a loopback address the workers could not reach."""
+    the tracking URI is a server, and, for a cluster on other machines, unless it is reached
+    over TLS (`check_tls`) and neither server is given by a loopback address the workers could
+    not reach."""
     if address is None:
         return
     if is_sqlite(tracking.tracking_uri()):
@@ -65,6 +99,7 @@ def check_cluster(address: str | None) -> None:
         )
     if _loopback(_scheduler_host(address)):
         return
+    check_tls(address)
     for key in ("MLFLOW_TRACKING_URI", "PREFECT_API_URL"):
         value = tracking.tracking_uri() if key == "MLFLOW_TRACKING_URI" else os.environ.get(key)
         if value is None:

@@ -333,22 +333,43 @@ def _tables(directory: Path) -> str:
     return (directory / "results.md").read_text()
 
 
-def test_a_cluster_on_another_machine_with_loopback_servers_is_refused(tmp_path) -> None:
+def test_a_cluster_on_another_machine_without_tls_or_with_loopback_servers_is_refused(
+    tmp_path,
+) -> None:
+    """Refused from the address and the settings alone: 10.1.2.3 is never contacted."""
     env = {
         **os.environ,
         "MLFLOW_TRACKING_URI": "http://127.0.0.1:5000",
         "PREFECT_API_URL": "http://127.0.0.1:4200/api",
         "COLUMNS": "200",
     }
-    result = subprocess.run(
-        [sys.executable, "-m", "gcurriculum", "compare", "--address", "tcp://10.1.2.3:8786"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert result.returncode == 2
-    assert result.stderr.strip().startswith(
-        "error: address: the cluster at tcp://10.1.2.3:8786 is on another machine, but "
-        "MLFLOW_TRACKING_URI is http://127.0.0.1:5000, a loopback address"
-    )
+    for name in ("ca.pem", "cert.pem", "key.pem"):
+        (tmp_path / name).write_text("-----BEGIN-----\n")
+    tls = {
+        "DASK_DISTRIBUTED__COMM__TLS__CA_FILE": str(tmp_path / "ca.pem"),
+        "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT": str(tmp_path / "cert.pem"),
+        "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY": str(tmp_path / "key.pem"),
+    }
+    for address, extra, message in (
+        (
+            "tcp://10.1.2.3:8786",
+            {},
+            "error: address: tcp://10.1.2.3:8786 is on another machine "
+            "and would carry the servers' credentials to its workers in clear",
+        ),
+        (
+            "tls://10.1.2.3:8786",
+            tls,
+            "error: address: the cluster at tls://10.1.2.3:8786 is on "
+            "another machine, but MLFLOW_TRACKING_URI is http://127.0.0.1:5000, a loopback address",
+        ),
+    ):
+        result = subprocess.run(
+            [sys.executable, "-m", "gcurriculum", "compare", "--address", address],
+            cwd=tmp_path, env={**env, **extra}, capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.strip().startswith(message), result.stderr
 
 
 def test_up_refuses_a_port_held_by_another_process_and_down_leaves_strangers_alone(
