@@ -153,8 +153,9 @@ def build(
     names = [BENCHMARK_NAMES.get(b, b) for b in spec.benchmarks]
     lines = [
         "Failure rate (%) of held-out test scenarios, the last epoch's policy: **ours** ± "
-        "standard error over seeds (seeds), then the paper's ± its standard error (10 seeds, "
-        "3 on the BipedalWalkers). Budgets, intervals and rewards below.",
+        "standard error over seeds (seeds; with one seed, over its test set), then the "
+        "paper's ± its standard error (10 seeds, 3 on the BipedalWalkers). Budgets, intervals "
+        "and rewards below.",
         "",
         "| method | " + " | ".join(f"{n} (ours) | {n} (paper)" for n in names) + " |",
         "|---|" + "---:|---:|" * len(names),

@@ -227,6 +227,9 @@ class FinalTest(_Record):
     """The final and the validation-selected policies on the larger final test set."""
 
     scenarios: int = Field(ge=1, description="Size of the final test set.")
+    final_epoch: int | None = Field(
+        None, ge=1, description="The last epoch, whose policy `final` is (None: not recorded)."
+    )
     selected_epoch: int = Field(ge=1)
     final: EvaluationResult = Field(description="The last epoch's policy.")
     selected: EvaluationResult = Field(description="The selected epoch's policy.")

@@ -50,6 +50,7 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     selected = manifest.selected_epoch
     if (
         manifest.final_test is not None
+        and manifest.final_test.final_epoch in (None, manifest.last_epoch)
         and manifest.final_test.selected_epoch == selected
         and (manifest.final_test.scenarios == config.final_test_set_size)
     ):
@@ -61,6 +62,7 @@ def final_test_task(handle: RunHandle) -> FinalTest | None:
     evaluated = {epoch: summarize(results) for epoch, results in zip(epochs, played, strict=True)}
     final_test = FinalTest(
         scenarios=len(scenarios),
+        final_epoch=manifest.last_epoch,
         selected_epoch=selected,
         final=evaluated[manifest.last_epoch],
         selected=evaluated[selected],

@@ -80,7 +80,17 @@ def _resume(config: RunConfig, store: RunStore) -> RunHandle:
     versions = _appended(manifest.code_versions, code_version())
     hosts = _appended(manifest.hosts, host_description())
     provenance = (versions, hosts) != (manifest.code_versions, manifest.hosts)
-    if provenance or manifest.config.epochs != config.epochs:
+    stale = manifest.final_test is not None and config.epochs > manifest.last_epoch
+    if stale:  # extended past the epoch its final test scored: that test is not the run's
+        get_run_logger().info(
+            "extending %s from epoch %d to %d: its final test is dropped and made again at "
+            "the new last epoch (MLflow keeps the old figures)",
+            store.root,
+            manifest.last_epoch,
+            config.epochs,
+        )
+        manifest.final_test = None
+    if provenance or stale or manifest.config.epochs != config.epochs:
         manifest.code_versions, manifest.hosts, manifest.config = versions, hosts, config
         store.write_manifest(manifest)
     store.verify_checkpoint(manifest.last_epoch)

@@ -3,12 +3,14 @@ a spec that names what is not there refused in one line."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
 
 from experiments.paper_table import build, fill, read_table_spec
 from experiments.records import RecordError
+from gc_lib.results.run_store import RunStore
 from schemas.paper_table import TableCell, TableSpec
 from tests.cli import run_cli
 
@@ -30,7 +32,22 @@ def test_a_cell_is_the_rows_finished_runs_over_seeds() -> None:
     assert [round(2500 * v) for v in done.result.failure_rate.per_seed] == [12, 11, 14, 3, 12]
 
 
-def test_the_table_puts_ours_beside_the_papers_and_says_what_is_not_run() -> None:
+def _unfinished_copy(results: Path) -> None:
+    """The finished Hopper pilot as an unfinished run: its record copied, its config asking for
+    60 epochs where it has 30, its final test not made yet."""
+    shutil.copytree(RESULTS / "hopper-pilot", results / "hopper-pilot", dirs_exist_ok=True)
+    folder = results / "hopper-pilot"
+    spec = folder / "spec.toml"
+    spec.write_text(spec.read_text().replace("epochs = 30", "epochs = 60"))
+    store = RunStore(folder / "runs" / "base-seed0")
+    manifest = store.read_manifest()
+    config = manifest.config.model_copy(update={"epochs": 60})
+    store.write_manifest(manifest.model_copy(update={"config": config, "final_test": None}))
+
+
+def test_the_table_puts_ours_beside_the_papers_and_says_what_is_not_run(tmp_path: Path) -> None:
+    shutil.copytree(RESULTS / "lunar-lander-paper40", tmp_path / "lunar-lander-paper40")
+    _unfinished_copy(tmp_path)
     spec = _spec(
         cells=[
             {"method": "gc", "experiment": "lunar-lander-paper40"},
@@ -39,10 +56,12 @@ def test_the_table_puts_ours_beside_the_papers_and_says_what_is_not_run() -> Non
         ],
         paper={"gc": {"lunar-lander": PAPER}},
     )
-    cells, text = build(spec, RESULTS, Path("results"))
+    cells, text = build(spec, tmp_path, Path("results"))
     rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines()[4:7]}
     assert rows["gc"] == ("| gc | **0.42 ± 0.08** (5) | 0.64 ± 0.02 | not run | — |")
-    assert rows["base"].startswith("| base | **3.38 ± 0.81** (5) | — | in progress (")
+    assert (
+        rows["base"] == "| base | **3.38 ± 0.81** (5) | — | in progress (1 of 1 runs begun) | — |"
+    )
     assert rows["rarl"] == "| rarl | not run | — | not run | — |"
     assert cells[("base", "hopper")].result is None
     detail = [line for line in text.splitlines() if line.startswith("| gc | LunarLander |")]

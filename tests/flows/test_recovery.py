@@ -11,7 +11,10 @@ import pytest
 from mlflow import MlflowClient
 
 from flows.genetic_curriculum import genetic_curriculum
+from gc_lib.results.policy_source import load_checkpoint
 from gc_lib.results.run_store import KEPT_BUFFERS, RollbackError, RunStore
+from gc_lib.rl.evaluation import evaluate
+from gc_lib.rl.scenarios import held_out_scenarios
 from schemas import metrics as M
 from schemas.presets import build_config
 from tests.cli import run_cli
@@ -99,3 +102,22 @@ def test_resume_refuses_a_run_whose_test_set_is_missing_before_training(
     ]
     assert not store.epoch_dir(2).exists()  # no epoch was trained
     assert [r.epoch for r in store.read_manifest().epochs] == [1]
+
+
+def test_an_extended_run_makes_its_final_test_again_at_its_new_last_epoch(
+    three_epochs: RunStore,
+) -> None:
+    """A final test scores the last epoch's policy: a run resumed to more epochs must not keep
+    the old one (its selected epoch may stay, so a cache on it alone returned epoch 3's)."""
+    before = three_epochs.read_manifest()
+    assert before.final_test is not None and before.final_test.final_epoch == 3
+    config = before.config.model_copy(update={"epochs": 4})
+    genetic_curriculum(config, str(three_epochs.root), register_model=False)
+    after = three_epochs.read_manifest()
+    assert after.final_test is not None and after.last_epoch == 4
+    assert after.final_test.final_epoch == 4
+    assert after.final_test.selected_epoch == after.selected_epoch
+    loaded = load_checkpoint(three_epochs.epoch_dir(4), "lunar-lander")
+    scenarios = held_out_scenarios("lunar-lander", config.final_test_set_size)
+    played = evaluate("lunar-lander", loaded.policy, scenarios, loaded.options(), 8)
+    assert after.final_test.final == played  # epoch 4's policy, not epoch 3's
