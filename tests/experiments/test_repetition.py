@@ -77,6 +77,17 @@ def test_another_config_departs_before_any_epoch() -> None:
     assert (result.epochs_compared, result.first_difference) == (0, "config: seed 3, record 2")
 
 
+def test_a_restart_naming_its_final_tests_epoch_repeats_a_record_that_did_not() -> None:
+    """Final tests record the epoch they scored since 2026-12-24; the committed records do not."""
+    assert RECORD.final_test is not None and RECORD.final_test.final_epoch is None
+    named = RECORD.final_test.model_copy(update={"final_epoch": 40})
+    assert repetition(RECORD, RECORD.model_copy(update={"final_test": named})).repeats
+    wrong = RECORD.final_test.model_copy(update={"final_epoch": 39})
+    both = RECORD.model_copy(update={"final_test": wrong})
+    result = repetition(both.model_copy(update={"final_test": named}), both)
+    assert result.first_difference == "final test: final_epoch 39, record 40"
+
+
 def test_a_different_final_test_departs() -> None:
     assert RECORD.final_test is not None
     selected = RECORD.final_test.selected.model_copy(update={"mean_reward": 1.5})

@@ -40,6 +40,7 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         **os.environ,
         **prefect_server_env(),
         "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}",
+        "PREFECT_WORKER_QUERY_SECONDS": "1",  # the worker polls each second, not each 10
     }
     prefect = [sys.executable, "-m", "prefect"]
     run = lambda *a: subprocess.run(  # noqa: E731

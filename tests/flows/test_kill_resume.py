@@ -1,8 +1,9 @@
 """SIGKILL at any moment, then resume: the run ends exactly as an uninterrupted one.
 
 A real training process (``gcurriculum train``) is killed with SIGKILL — its whole process
-group, as a container kill would — in the GA, in training, between training and the commit and
-at a random moment of evaluation, then resumed each time, on the session's Prefect server; a
+group, as a container kill would — in the GA, in training, between training and the commit, at
+a random moment of evaluation and just after a commit (each moment on one of the two backends),
+then resumed each time, on the session's Prefect server; a
 second process trains the same config straight through on an ephemeral server of its own, as on
 a fresh machine. Per-epoch records, the final policy and MLflow's metric history must agree,
 with exactly one point per metric per epoch.
@@ -101,6 +102,10 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
         ("epoch 2/3 · training 300/300", rng.uniform(0.1, 0.9) * evaluation),  # in evaluation
         ("epoch 3/3 · test failure rate", 0.0),  # just after the commit and its logging
     ]
+    # each moment once over the two backends (every kill and resume replays the pipeline's
+    # own state, the backend only its checkpoint's): sbx the GA, the commit and after it,
+    # sb3 training and evaluation
+    kills = kills[0::2] if backend == "sbx" else kills[1::2]
     command = ["train", *args, "--run-dir", "run"]
     killed = 0
     for pattern, delay in kills:
