@@ -55,6 +55,10 @@ def paired_rows(runs: Sequence[RunSummary], pairs: Sequence[tuple[str, str]]) ->
         selected = [
             by[(label, s)][1].failure_rate - by[(reference, s)][1].failure_rate for s in seeds
         ]
+        rewards = [
+            [by[(label, s)][i].mean_reward - by[(reference, s)][i].mean_reward for s in seeds]
+            for i in (0, 1)
+        ]
         rows.append(
             PairedRow(
                 label=label,
@@ -62,6 +66,8 @@ def paired_rows(runs: Sequence[RunSummary], pairs: Sequence[tuple[str, str]]) ->
                 pairs=len(seeds),
                 final=paired_difference(final),
                 selected=paired_difference(selected),
+                final_reward=paired_difference(rewards[0]),
+                selected_reward=paired_difference(rewards[1]),
             )
         )
     return rows
@@ -79,21 +85,33 @@ def _cell(d: PairedDifference) -> str:
     )
 
 
+def _reward(d: PairedDifference | None) -> str:
+    if d is None:
+        return "—"
+    if d.ci_low is None or d.ci_high is None:
+        return f"{d.mean:+.1f}"
+    return f"{d.mean:+.1f} [{d.ci_low:+.1f}, {d.ci_high:+.1f}]"
+
+
 def paired_markdown(rows: Sequence[PairedRow]) -> str:
     """The paired table: per row, the mean difference in failure rate (percentage points,
-    row minus reference; negative: the row fails less) with its interval and tests."""
+    row minus reference; negative: the row fails less) with its interval and tests, and the
+    mean difference in reward with its interval."""
     lines = [
         "Paired by start policy (same start, same seed, same test scenarios): the row's "
         "failure rate minus the reference's, in percentage points (negative: fewer failures), "
         "mean [95 % t-interval]; Wilcoxon signed-rank p; starts where the row failed less / "
-        "more (sign test p).",
+        "more (sign test p); the row's mean reward minus the reference's, mean [95 % "
+        "t-interval] (positive: more reward).",
         "",
         "| row − reference | pairs | final: mean [95 % CI] | Wilcoxon p | fewer / more "
-        "| selected: mean [95 % CI] | Wilcoxon p | fewer / more |",
-        "|---|---:|---:|---:|---|---:|---:|---|",
+        "| selected: mean [95 % CI] | Wilcoxon p | fewer / more | reward, final [95 % CI] "
+        "| reward, selected [95 % CI] |",
+        "|---|---:|---:|---:|---|---:|---:|---|---:|---:|",
     ]
     for r in rows:
         lines.append(
-            f"| {r.label} − {r.reference} | {r.pairs} | {_cell(r.final)} | {_cell(r.selected)} |"
+            f"| {r.label} − {r.reference} | {r.pairs} | {_cell(r.final)} | {_cell(r.selected)} "
+            f"| {_reward(r.final_reward)} | {_reward(r.selected_reward)} |"
         )
     return "\n".join(lines) + "\n"

@@ -410,6 +410,12 @@ class PairedRow(_Record):
     pairs: int = Field(ge=1, description="Start policies both rows finished.")
     final: PairedDifference = Field(description="The last epoch's policies.")
     selected: PairedDifference = Field(description="The validation-selected policies.")
+    final_reward: PairedDifference | None = Field(
+        None, description="The last epoch's policies' mean reward, row minus reference."
+    )
+    selected_reward: PairedDifference | None = Field(
+        None, description="The validation-selected policies' mean reward, row minus reference."
+    )
 
 
 class SeedInterval(_Record):

@@ -81,3 +81,27 @@ def test_a_paired_spec_starts_every_row_from_the_same_policies() -> None:
         CompareConfig(
             benchmark="lunar-lander", methods=["gc"], starts=["a"], overrides={"init_from": "b"}
         )
+
+
+def test_the_reward_is_paired_too_and_tabulated_with_its_interval() -> None:
+    from experiments.paired import paired_markdown
+    from tests.records import evaluation, record, summary
+
+    def run(label: str, seed: int, reward: float) -> RunSummary:
+        tested = evaluation(0.1, reward=reward)
+        result = FinalTest(scenarios=100, selected_epoch=1, final=tested, selected=tested)
+        return summary(label, seed, [record(1)], result, method="gc" if label != "base" else "base")
+
+    runs = [run("base", s, 250.0 + s) for s in range(3)]
+    runs += [run("gc", s, 240.0 + 2 * s) for s in range(3)]
+    (row,) = paired_rows(runs, [("gc", "base")])
+    assert row.final_reward is not None and row.final_reward.per_pair == [-10.0, -9.0, -8.0]
+    interval = ttest_1samp([-10.0, -9.0, -8.0], 0.0).confidence_interval(0.95)
+    assert (row.final_reward.ci_low, row.final_reward.ci_high) == pytest.approx(
+        (interval.low, interval.high)
+    )
+    line = paired_markdown([row]).splitlines()[-1]
+    assert line.endswith(
+        f"| -9.0 [{interval.low:+.1f}, {interval.high:+.1f}] "
+        f"| -9.0 [{interval.low:+.1f}, {interval.high:+.1f}] |"
+    )
