@@ -39,6 +39,23 @@ def endpoints() -> dict[str, str]:
     return values
 
 
+@contextmanager
+def environment(values: Mapping[str, str]) -> Iterator[None]:
+    """``values`` in this process's environment while the block runs, and afterwards the
+    environment as it was: a shared Dask worker keeps no server credentials of a task after
+    it ends (each variable set back, or removed where it was not set)."""
+    before = {key: os.environ.get(key) for key in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for key, value in before.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
 def _scheduler_host(address: str) -> str | None:
     return urlparse(address if "://" in address else f"tcp://{address}").hostname
 

@@ -12,7 +12,6 @@ MLflow tracking server): a run another process is training is waited for, then r
 
 from __future__ import annotations
 
-import os
 from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
@@ -29,6 +28,7 @@ from flows.cluster import (
     check_shared_directory,
     dask_runner,
     endpoints,
+    environment,
     is_local,
     local_cluster_settings,
     workers_share_this_api,
@@ -99,8 +99,8 @@ def train_run(config: RunConfig, run_dir: str, servers: dict[str, str]) -> RunSu
     # caller, could not resolve its parameter types (pydantic "not fully defined").
     from flows.genetic_curriculum import genetic_curriculum
 
-    os.environ.update(servers)
-    return genetic_curriculum(config, run_dir, False)
+    with environment(servers):  # none of it left on a shared worker after the run
+        return genetic_curriculum(config, run_dir, False)
 
 
 def submission_order(configs: list[RunConfig]) -> list[int]:

@@ -43,3 +43,21 @@ def test_tls_needs_every_certificate_and_each_file(tmp_path: Path) -> None:
     settings["distributed.comm.tls.client.key"] = str(files["key.pem"])
     with dask.config.set(settings):
         check_tls("tls://10.1.2.3:8786")  # accepted: nothing is contacted
+
+
+def test_a_tasks_server_settings_leave_the_worker_with_it(monkeypatch) -> None:
+    """`flows.cluster.environment`: what a grid's task sets on a shared worker (the servers'
+    endpoints and credentials) is gone after it, also when the run fails; what the worker had
+    before is back."""
+    import os
+
+    from flows.cluster import environment
+
+    monkeypatch.setenv("PREFECT_API_URL", "http://worker-own:4200/api")
+    monkeypatch.delenv("MLFLOW_TRACKING_PASSWORD", raising=False)
+    servers = {"PREFECT_API_URL": "http://servers:4200/api", "MLFLOW_TRACKING_PASSWORD": "s3"}
+    with pytest.raises(RuntimeError), environment(servers):
+        assert os.environ["MLFLOW_TRACKING_PASSWORD"] == "s3"
+        raise RuntimeError("the run failed")
+    assert os.environ["PREFECT_API_URL"] == "http://worker-own:4200/api"
+    assert "MLFLOW_TRACKING_PASSWORD" not in os.environ

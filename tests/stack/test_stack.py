@@ -263,6 +263,7 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
             ["--spec", str(spec), "--dir", "on-cluster", "--address", address], env, tmp_path
         )
         assert cluster.returncode == 0, cluster.stderr[-3000:]
+        assert _worker_secrets(address) == {}  # the tasks' credentials left with them
         embedded = _compare(
             ["--spec", str(spec), "--dir", "embedded", "--workers", "1"], env, tmp_path
         )
@@ -326,6 +327,21 @@ def _wait_for_workers(address: str, count: int) -> None:
 
     with Client(address, timeout=60) as client:
         client.wait_for_workers(count, timeout=120)
+
+
+def _worker_secrets(address: str) -> dict[str, dict[str, str]]:
+    """Per worker, which of the endpoints and credentials a grid hands its tasks
+    (`flows.cluster.ENDPOINT_KEYS`) its environment still holds (the workers start without)."""
+    from distributed import Client
+
+    from flows.cluster import ENDPOINT_KEYS
+
+    def held() -> dict[str, str]:
+        return {key: os.environ[key] for key in ENDPOINT_KEYS if key in os.environ}
+
+    with Client(address, timeout=60) as client:
+        found = client.run(held)
+    return {worker: values for worker, values in found.items() if values}
 
 
 def _tables(directory: Path) -> str:
