@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from experiments.comparison import method_results
-from experiments.grid import spec_tabulation
+from experiments.grid import Tabulation, spec_tabulation
 from experiments.records import RecordError
 from experiments.seed_comparison import RATE, seed_interval
 from experiments.store import ExperimentStore
@@ -70,15 +70,24 @@ class FilledCell:
         return f"{epochs} × {int(steps):,}".replace(",", " ")
 
 
-def fill(cell: TableCell, results: Path) -> FilledCell:
-    """One cell from the records of ``results/<cell.experiment>``."""
-    store = ExperimentStore(results / cell.experiment)
+def _tabulation(results: Path, experiment: str) -> Tabulation:
+    """An experiment folder's spec and records, pooled (every run, finished or not)."""
+    store = ExperimentStore(results / experiment)
     if not store.spec_path.is_file():
         raise RecordError(f"cells: {store.root} has no {store.spec_path.name}")
     try:
-        table = spec_tabulation(store.spec_path, store.records.root, partial=True, unfinished=True)
+        return spec_tabulation(store.spec_path, store.records.root, partial=True, unfinished=True)
     except RunDirError as error:
-        raise RecordError(f"cells: {cell.experiment}: {error}") from None
+        raise RecordError(f"cells: {experiment}: {error}") from None
+
+
+def fill(cell: TableCell, results: Path, pooled: dict[str, Tabulation] | None = None) -> FilledCell:
+    """One cell from the records of ``results/<cell.experiment>`` (``pooled``: the folders
+    pooled so far, by name, so that cells of one experiment read its records once)."""
+    pooled = {} if pooled is None else pooled
+    if cell.experiment not in pooled:
+        pooled[cell.experiment] = _tabulation(results, cell.experiment)
+    table = pooled[cell.experiment]
     assert table.spec is not None and table.finished is not None
     labels = [row.label for row in table.spec.rows()]
     if cell.label not in labels:
@@ -142,8 +151,9 @@ def build(
     linking each cell's report as ``links/<experiment>/results.md`` (``links``: where the
     experiment folders are seen from the page the table goes in)."""
     filled: dict[tuple[str, str], FilledCell] = {}
+    pooled: dict[str, Tabulation] = {}
     for cell in spec.cells:
-        done = fill(cell, results)
+        done = fill(cell, results, pooled)
         if done.benchmark not in spec.benchmarks:
             raise RecordError(f"cells: {cell.experiment} is on {done.benchmark}, not a column")
         key = (cell.method, done.benchmark)

@@ -49,9 +49,6 @@ class ExperimentStore:
         """Where the comparison keeps the run of ``config`` (its label and seed)."""
         return self.run_dir(config.name, config.seed)
 
-    def run_store(self, label: str, seed: int) -> RunStore:
-        return RunStore(self.run_dir(label, seed))
-
     def record_dirs(self) -> list[Path]:
         """The run directories (or records) here: the folders holding a manifest, by name."""
         if not self.root.is_dir():
@@ -63,12 +60,10 @@ class ExperimentStore:
         store = RunStore(self.root / name)
         return store if store.manifest_path.exists() else None
 
-    def pool(
-        self, expected: Mapping[RunKey, RunConfig], extra: Iterable[Path] = ()
-    ) -> PooledRecords:
-        """The records here (and the run directories ``extra``) matched to the runs a spec
-        expects (`experiments.records.pool_records`)."""
-        return pool_records(expected, [*self.record_dirs(), *extra])
+    def pool(self, expected: Mapping[RunKey, RunConfig]) -> PooledRecords:
+        """The records here matched to the runs a spec expects
+        (`experiments.records.pool_records`)."""
+        return pool_records(expected, self.record_dirs())
 
     def keep(self, runs: Iterable[RunSummary], *, curricula: bool = False) -> list[str]:
         """Keep the small files of ``runs`` here, one record per run folder

@@ -89,15 +89,11 @@ def check_tls(address: str) -> None:
             "(Dask's distributed.comm.tls.ca-file, client.cert and client.key, e.g. "
             "DASK_DISTRIBUTED__COMM__TLS__CA_FILE) or a cluster on this machine"
         )
-    missing = [key for key in TLS_FILES if not dask.config.get(f"distributed.comm.tls.{key}")]
+    files = {key: dask.config.get(f"distributed.comm.tls.{key}") for key in TLS_FILES}
+    missing = [f"distributed.comm.tls.{key}" for key, path in files.items() if not path]
     if missing:
-        names = ", ".join(f"distributed.comm.tls.{key}" for key in missing)
-        raise ConfigError(f"address: {address} is TLS, but Dask's {names} is not set")
-    absent = [
-        str(dask.config.get(f"distributed.comm.tls.{key}"))
-        for key in TLS_FILES
-        if not Path(str(dask.config.get(f"distributed.comm.tls.{key}"))).is_file()
-    ]
+        raise ConfigError(f"address: {address} is TLS, but Dask's {', '.join(missing)} is not set")
+    absent = [str(path) for path in files.values() if not Path(str(path)).is_file()]
     if absent:
         raise ConfigError(f"address: TLS file {absent[0]} does not exist")
 

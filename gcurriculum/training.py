@@ -6,7 +6,7 @@ from __future__ import annotations
 # and a refused input answer before torch, JAX, Prefect's engine or MLflow load.
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated, Any
 
 import typer
 from pydantic import ValidationError
@@ -25,9 +25,6 @@ from gcurriculum.support import (
 from schemas import BENCHMARK_IDS
 from schemas.config import RunConfig
 from schemas.presets import PRESET_NAMES, ConfigError, format_validation_error
-
-if TYPE_CHECKING:
-    pass
 
 app = typer.Typer()
 
