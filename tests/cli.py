@@ -1,12 +1,23 @@
-"""The command line as a user runs it: ``python -m gcurriculum`` in a subprocess, for the tests
-that check exit codes, printed output and what a command leaves on disk."""
+"""The command line as a user runs it: ``python -m gcurriculum`` in a subprocess (`run_cli`),
+for the tests that check what only a real process shows (its exit status, every line it
+prints, a console script's ``sys.path``, a kill), or the same app object in this process
+(`invoke_cli`, typer's runner), for the tests that check what a command does and says. A
+process costs 10-15 s of imports here; the app in this process has them already."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
+import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
+
+from typer.testing import CliRunner
+
+from gcurriculum import app
 
 
 def prefect_server_env() -> dict[str, str]:
@@ -35,3 +46,50 @@ def run_cli(
         text=True,
         timeout=timeout,
     )
+
+
+@dataclass(frozen=True)
+class Invocation:
+    """What `invoke_cli` saw, named as `subprocess.CompletedProcess` names it."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@contextlib.contextmanager
+def _environment(cwd: Path, values: dict[str, str | None]) -> Iterator[None]:
+    """``cwd`` as the working directory and ``values`` in the environment (None: unset), both
+    restored after."""
+    before = {key: os.environ.get(key) for key in values}
+    here = Path.cwd()
+    try:
+        for key, value in values.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        os.chdir(cwd)
+        yield
+    finally:
+        os.chdir(here)
+        for key, value in before.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def invoke_cli(
+    *args: str, cwd: Path, tracking: Path | None = None, columns: int = 200
+) -> Invocation:
+    """``gcurriculum ARGS`` as `run_cli` runs it (``cwd``, the store ``tracking`` or the
+    command's own default, ``columns`` wide), in this process. An exception the app lets
+    through ends as it would a process: exit status 1, its traceback on stderr."""
+    tracking_uri = None if tracking is None else f"sqlite:///{tracking}"
+    with _environment(cwd, {"MLFLOW_TRACKING_URI": tracking_uri, "COLUMNS": str(columns)}):
+        result = CliRunner().invoke(app, list(args))
+    stderr = result.stderr
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        stderr += "".join(traceback.format_exception(result.exception))
+    return Invocation(returncode=result.exit_code, stdout=result.stdout, stderr=stderr)

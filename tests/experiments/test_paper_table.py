@@ -12,7 +12,7 @@ from experiments.paper_table import build, fill, read_table_spec
 from experiments.records import RecordError
 from gc_lib.results.run_store import RunStore
 from schemas.paper_table import TableCell, TableSpec
-from tests.cli import run_cli
+from tests.cli import invoke_cli, run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "docs" / "results"
@@ -115,7 +115,7 @@ def test_the_command_prints_the_committed_table_and_refuses_a_bad_spec(tmp_path:
     assert "| gc | **0.42 ± 0.08** (5) | 0.64 ± 0.02 |" in shown.stdout
     bad = tmp_path / "table.toml"
     bad.write_text("methods = [")
-    refused = run_cli("table", "--spec", str(bad), cwd=tmp_path)
+    refused = invoke_cli("table", "--spec", str(bad), cwd=tmp_path)
     assert refused.returncode == 2
     assert refused.stderr.strip().startswith(f"error: table: {bad} cannot be read")
     assert list(tmp_path.iterdir()) == [bad]

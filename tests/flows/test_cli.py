@@ -1,8 +1,9 @@
 """The ``gcurriculum`` command: bad input is one line, exit code 2, nothing written; good input
 evaluates and replays a trained run.
 
-The bad-input cases run in this process (typer's runner, the same app object the console
-script calls); two of them, and the commands that train or replay, run as real processes."""
+The commands run in this process (`tests.cli.invoke_cli`: typer's runner, the same app object
+the console script calls); two bad inputs, a model URI that loads nothing and the evaluation
+of a registered model run as real processes, where every line printed is seen."""
 
 from __future__ import annotations
 
@@ -22,12 +23,17 @@ from gcurriculum import app
 from schemas import Genome
 from schemas.presets import build_config
 from schemas.results import CurriculumRetest
-from tests.cli import run_cli
+from tests.cli import Invocation, invoke_cli, run_cli
 from tests.records import write_record
 
 
-def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+def _process(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """A real ``gcurriculum`` process, for what only a process shows (every line it prints)."""
     return run_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db", columns=120, timeout=300)
+
+
+def _cli(*args: str, cwd: Path) -> Invocation:
+    return invoke_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db", columns=120)
 
 
 @pytest.mark.parametrize(
@@ -173,7 +179,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(
 )
 def test_bad_input_from_the_installed_command_is_one_line(tmp_path, args, message) -> None:
     """The same in a real process of the console entry point: exit code 2, one line."""
-    result = _cli(*args, cwd=tmp_path)
+    result = _process(*args, cwd=tmp_path)
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert lines == [lines[0]] and lines[0].startswith("error: ") and message in lines[0]
@@ -228,7 +234,7 @@ def test_retest_tabulates_the_ga_runs_and_leaves_the_others_out(tmp_path) -> Non
 
 
 def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> None:
-    result = _cli("evaluate", "--model-uri", "models:/no-such-model/1", cwd=tmp_path)
+    result = _process("evaluate", "--model-uri", "models:/no-such-model/1", cwd=tmp_path)
     assert result.returncode == 2
     assert result.stderr.startswith("error: model_uri: cannot load 'models:/no-such-model/1'")
     assert len(result.stderr.strip().splitlines()) == 1
@@ -256,7 +262,7 @@ def trained_run(tmp_path_factory):
 def test_evaluate_a_registered_model_and_a_checkpoint_agree(trained_run) -> None:
     root, summary = trained_run
     # the smoke run's step budget (120) is read from the run dir; give the model URI the same
-    by_model = _cli(
+    by_model = _process(  # a real process: loading a registered model prints nothing else
         "evaluate",
         "--model-uri",
         summary.model_uri,

@@ -96,7 +96,7 @@ def test_two_dask_workers_give_the_serial_table_and_a_failing_run_does_not_stop_
 ) -> None:
     """The same grid on a local Dask cluster of 2 processes (through a local tracking server
     over the SQLite store) and serially: the same rows. A run whose config cannot train fails
-    alone."""
+    alone: the cluster's grid has one more row, which cannot train."""
     spec = CompareConfig(
         benchmark="lunar-lander",
         methods=["base"],
@@ -107,27 +107,19 @@ def test_two_dask_workers_give_the_serial_table_and_a_failing_run_does_not_stop_
         preset="smoke",
         overrides={"epochs": 1},
     )
-    parallel = compare_methods(spec, str(mlflow_store / "parallel"), workers=2)
+    bad = Variant(label="bad", method="gc", overrides={"init_from": "/no/such/dir"})
+    with_bad = spec.model_copy(update={"variants": [*spec.variants, bad]})
+    parallel = compare_methods(with_bad, str(mlflow_store / "parallel"), workers=2)
     serial = compare_methods(spec, str(mlflow_store / "serial"), workers=1)
     strip = lambda rows: [r.model_dump(exclude={"run_ids"}) for r in rows]  # noqa: E731
-    assert strip(parallel.rows) == strip(serial.rows) and parallel.failed == []
+    assert [r.label for r in parallel.rows] == ["base", "gc-generation"]
+    assert strip(parallel.rows) == strip(serial.rows) and serial.failed == []
+    assert len(parallel.failed) == 1 and parallel.failed[0].run_dir.endswith("bad-seed0")
+    assert "init_from: no policy.zip in /no/such/dir" in parallel.failed[0].error
     assert len({r.mlflow_run_id for r in parallel.runs + serial.runs}) == 4
     client = MlflowClient(tracking_uri())  # the server wrote into the same SQLite store
     for run in parallel.runs:
         assert client.get_run(run.mlflow_run_id).info.status == "FINISHED"
-
-    broken = spec.model_copy(
-        update={
-            "variants": [
-                *spec.variants,
-                Variant(label="bad", method="gc", overrides={"init_from": "/no/such/dir"}),
-            ]
-        }
-    )
-    summary = compare_methods(broken, str(mlflow_store / "broken"), workers=2)
-    assert [r.label for r in summary.rows] == ["base", "gc-generation"]
-    assert len(summary.failed) == 1 and summary.failed[0].run_dir.endswith("bad-seed0")
-    assert "init_from: no policy.zip in /no/such/dir" in summary.failed[0].error
 
 
 def test_workers_get_the_runs_that_do_more_than_train_first_within_each_seed() -> None:

@@ -15,7 +15,7 @@ from mlflow import MlflowClient
 from flows.deployments import training_deployment
 from schemas.config import RunConfig
 from schemas.presets import build_config
-from tests.cli import prefect_server_env
+from tests.cli import invoke_cli, prefect_server_env
 
 
 def test_deployment_parameters_round_trip_and_schedule() -> None:
@@ -48,13 +48,9 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     )
     # the champion to re-train: one registered smoke run (bootstrapped by the first retrain)
     train = ["train", "--benchmark", "lunar-lander", "--preset", "smoke", "--epochs", "1"]
-    trained = subprocess.run(
-        [sys.executable, "-m", "gcurriculum", *train, "--run-dir", str(tmp_path / "champion")],
-        cwd=root,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    champion = str(tmp_path / "champion")
+    trained = invoke_cli(
+        *train, "--run-dir", champion, cwd=tmp_path, tracking=tmp_path / "mlflow.db"
     )
     assert trained.returncode == 0, trained.stdout + trained.stderr
     assert run("work-pool", "create", "gcurriculum-process", "--type", "process").returncode == 0

@@ -11,7 +11,7 @@ from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.results.run_store import RunStore
 from schemas.presets import build_config
 from schemas.results import EvaluationResult
-from tests.cli import run_cli
+from tests.cli import invoke_cli
 
 
 def test_a_kept_record_rescores_to_its_final_test(mlflow_store: Path) -> None:
@@ -31,7 +31,7 @@ def test_a_kept_record_rescores_to_its_final_test(mlflow_store: Path) -> None:
         (kept.epoch_dir(manifest.last_epoch), final.final),
         (kept.root, final.selected),  # a record stands for its selected epoch
     ):
-        result = run_cli(
+        result = invoke_cli(
             "evaluate", "--checkpoint", str(where), "--episodes", "16", "--json", cwd=mlflow_store
         )
         assert result.returncode == 0, result.stderr

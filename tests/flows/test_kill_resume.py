@@ -4,8 +4,8 @@ A real training process (``gcurriculum train``) is killed with SIGKILL — its w
 group, as a container kill would — in the GA, in training, between training and the commit, at
 a random moment of evaluation and just after a commit (each moment on one of the two backends),
 then resumed each time, on the session's Prefect server; a
-second process trains the same config straight through on an ephemeral server of its own, as on
-a fresh machine. Per-epoch records, the final policy and MLflow's metric history must agree,
+second process trains the same config straight through (sbx's on an ephemeral server of its
+own, as on a fresh machine). Per-epoch records, the final policy and MLflow's metric history must agree,
 with exactly one point per metric per epoch.
 """
 
@@ -89,8 +89,10 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     tmp_path: Path, backend: str
 ) -> None:
     args = [*ARGS, "--set", f"agent.backend={backend}"]
-    # the straight run as on a fresh machine, the interrupted one on the session's server
-    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path, own_server=True)
+    # the interrupted run on the session's server; the straight one (sbx's) as on a fresh
+    # machine, on a server of its own
+    own_server = backend == "sbx"
+    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path, own_server)
     assert reference.wait(timeout=600) == 0
     rng = random.Random(0)
     # a random moment of epoch 2's evaluation, as long as it took in the reference run

@@ -4,7 +4,6 @@ working directory into its own MLflow store."""
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -17,10 +16,10 @@ from gc_lib.rl.evaluation import evaluate
 from gc_lib.rl.scenarios import held_out_scenarios
 from schemas import metrics as M
 from schemas.presets import build_config
-from tests.cli import run_cli
+from tests.cli import Invocation, invoke_cli
 
 
-def _errors(result: subprocess.CompletedProcess[str]) -> list[str]:
+def _errors(result: Invocation) -> list[str]:
     return [line for line in result.stderr.splitlines() if line.startswith("error: ")]
 
 
@@ -46,17 +45,17 @@ def test_a_damaged_epoch_is_named_and_rolled_back(three_epochs: RunStore, mlflow
     old_run = three_epochs.read_manifest().mlflow_run_id
     buffer = three_epochs.epoch_dir(3) / "policy.buffer.pkl"
     buffer.write_bytes(buffer.read_bytes()[:1000])  # a disk that lost the end of the file
-    damaged = run_cli("resume", "run", "--epochs", "4", cwd=mlflow_store, tracking=db)
+    damaged = invoke_cli("resume", "run", "--epochs", "4", cwd=mlflow_store, tracking=db)
     assert damaged.returncode == 2
     assert _errors(damaged) == [
         f"error: {buffer.relative_to(mlflow_store)}: committed epoch 3 cannot be read "
         "(UnpicklingError: pickle data was truncated); roll back with `gcurriculum resume "
         "run --from-epoch 2`"
     ]
-    pruned = run_cli("resume", "run", "--from-epoch", "1", cwd=mlflow_store, tracking=db)
+    pruned = invoke_cli("resume", "run", "--from-epoch", "1", cwd=mlflow_store, tracking=db)
     assert pruned.returncode == 2 and "can roll back to epoch 2, 3" in _errors(pruned)[0]
 
-    rolled = run_cli(
+    rolled = invoke_cli(
         "resume", "run", "--from-epoch", "2", "--no-register", cwd=mlflow_store, tracking=db
     )
     assert rolled.returncode == 0, rolled.stderr
@@ -76,7 +75,7 @@ def test_resume_from_another_directory_logs_to_the_runs_own_store(mlflow_store: 
     genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
     elsewhere = mlflow_store / "elsewhere"
     elsewhere.mkdir()
-    result = run_cli(
+    result = invoke_cli(
         "resume", str(mlflow_store / "run"), "--epochs", "2", "--no-register", cwd=elsewhere
     )
     assert result.returncode == 0, result.stderr
@@ -94,7 +93,7 @@ def test_resume_refuses_a_run_whose_test_set_is_missing_before_training(
     genetic_curriculum(config, str(mlflow_store / "run"), register_model=False)
     store = RunStore(mlflow_store / "run")
     store.test_set_path.unlink()
-    result = run_cli("resume", "run", "--epochs", "2", cwd=mlflow_store)
+    result = invoke_cli("resume", "run", "--epochs", "2", cwd=mlflow_store)
     assert result.returncode == 2
     assert _errors(result) == [
         "error: run_dir: run/test_set.json is missing: the run's held-out scenarios cannot be "

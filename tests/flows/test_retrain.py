@@ -21,7 +21,7 @@ from tasks.champion import champion_history, rollback_target
 from tasks.promotion import evaluate_gate, manual_target, move, promote
 from tasks.retrain import NoChampion
 from tests.agent_state import BACKENDS, optimiser_steps, same_weights
-from tests.cli import run_cli
+from tests.cli import Invocation, invoke_cli, run_cli
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -177,8 +177,8 @@ def test_rollback_walks_the_champion_history_back(mlflow_store: Path) -> None:
         manual_target(name, "lunar-lander", None)
 
 
-def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return run_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db")
+def _cli(*args: str, cwd: Path) -> Invocation:
+    return invoke_cli(*args, cwd=cwd, tracking=cwd / "mlflow.db")
 
 
 @pytest.mark.parametrize(
@@ -197,7 +197,19 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     ],
 )
 def test_bad_retrain_input_is_one_line_and_moves_nothing(tmp_path, args, message) -> None:
-    result = _cli(*args, cwd=tmp_path)
+    _one_line_and_nothing_moved(_cli(*args, cwd=tmp_path), message, tmp_path)
+
+
+def test_bad_retrain_input_from_a_real_process_is_one_line(tmp_path) -> None:
+    """The same in a real process, where MLflow's own logging would show."""
+    result = run_cli("retrain", cwd=tmp_path, tracking=tmp_path / "mlflow.db")
+    message = "error: champion: gcurriculum-lunar-lander-gc has no champion and no"
+    _one_line_and_nothing_moved(result, message, tmp_path)
+
+
+def _one_line_and_nothing_moved(
+    result: Invocation | subprocess.CompletedProcess[str], message: str, tmp_path: Path
+) -> None:
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith(message), result.stderr

@@ -14,7 +14,7 @@ from flows.genetic_curriculum import genetic_curriculum
 from gc_lib.results.run_store import RunStore
 from schemas import metrics as M
 from schemas.presets import build_config
-from tests.cli import run_cli
+from tests.cli import invoke_cli
 
 
 def _snapshot(client: MlflowClient, run_id: str) -> dict[str, Any]:
@@ -48,7 +48,7 @@ def test_a_copy_gets_its_own_mlflow_run_and_a_move_keeps_it(mlflow_store: Path) 
     before = _snapshot(client, original)
     shutil.copytree(mlflow_store / "run", mlflow_store / "copy")
 
-    resumed = run_cli("resume", "copy", "--epochs", "2", "--no-register", cwd=mlflow_store)
+    resumed = invoke_cli("resume", "copy", "--epochs", "2", "--no-register", cwd=mlflow_store)
     assert resumed.returncode == 0, resumed.stderr
     copy = RunStore(mlflow_store / "copy").read_manifest()
     assert copy.mlflow_run_id != original and [r.epoch for r in copy.epochs] == [1, 2]
@@ -59,7 +59,7 @@ def test_a_copy_gets_its_own_mlflow_run_and_a_move_keeps_it(mlflow_store: Path) 
     assert _snapshot(client, original) == before
 
     # the advice for a damaged copy rolls back the copy's own MLflow run
-    rolled = run_cli("resume", "copy", "--from-epoch", "1", "--no-register", cwd=mlflow_store)
+    rolled = invoke_cli("resume", "copy", "--from-epoch", "1", "--no-register", cwd=mlflow_store)
     assert rolled.returncode == 0, rolled.stderr
     after_rollback = RunStore(mlflow_store / "copy").read_manifest().mlflow_run_id
     assert after_rollback not in (original, copy.mlflow_run_id)
@@ -68,7 +68,7 @@ def test_a_copy_gets_its_own_mlflow_run_and_a_move_keeps_it(mlflow_store: Path) 
 
     # a move: the directory the run was made for holds no run any more
     (mlflow_store / "run").rename(mlflow_store / "moved")
-    moved = run_cli("resume", "moved", "--epochs", "2", "--no-register", cwd=mlflow_store)
+    moved = invoke_cli("resume", "moved", "--epochs", "2", "--no-register", cwd=mlflow_store)
     assert moved.returncode == 0, moved.stderr
     assert RunStore(mlflow_store / "moved").read_manifest().mlflow_run_id == original
     tags = client.get_run(original).data.tags

@@ -13,7 +13,7 @@ from mlflow import MlflowClient
 from gc_lib.rl.training import initial_checkpoint
 from schemas.presets import build_config
 from schemas.stress import StressReport
-from tests.cli import run_cli
+from tests.cli import invoke_cli, run_cli
 
 
 def test_a_stress_test_keeps_replayable_failures_and_logs_its_figures(mlflow_store: Path) -> None:
@@ -36,7 +36,7 @@ def test_a_stress_test_keeps_replayable_failures_and_logs_its_figures(mlflow_sto
     assert all(s.env_steps >= 600 and s.failures > 0 for s in report.searches)
     assert (mlflow_store / "st" / "stress.md").read_text() in shown.stdout
     first = report.searches[0]
-    replayed = run_cli(
+    replayed = invoke_cli(
         "replay", str(mlflow_store / "st" / first.failures_file), "--index", "0",
         "--checkpoint", str(policy), cwd=mlflow_store,
     )  # fmt: skip
@@ -54,11 +54,11 @@ def test_a_stress_test_keeps_replayable_failures_and_logs_its_figures(mlflow_sto
 
 
 def test_bad_stress_input_is_one_line_and_writes_nothing(tmp_path: Path) -> None:
-    for args, message in (
-        (["--checkpoint", "nowhere"], "checkpoint: nowhere does not exist"),
-        (["--checkpoint", "x", "--preset", "huge"], "preset: unknown preset 'huge'"),
+    for args, message, cli in (
+        (["--checkpoint", "nowhere"], "checkpoint: nowhere does not exist", run_cli),
+        (["--checkpoint", "x", "--preset", "huge"], "preset: unknown preset 'huge'", invoke_cli),
     ):
-        result = run_cli("stress", *args, "--out", "st", cwd=tmp_path)
+        result = cli("stress", *args, "--out", "st", cwd=tmp_path)
         assert result.returncode == 2, (args, result.stdout)
         assert message in result.stderr, (args, result.stderr)
         assert list(tmp_path.iterdir()) == [], args

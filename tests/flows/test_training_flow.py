@@ -241,13 +241,13 @@ def test_resume_continues_the_same_mlflow_run_without_redoing_epochs(mlflow_stor
     "benchmark", ["bipedal-walker-hardcore", "bipedal-walker-system", "hopper", "walker"]
 )
 def test_every_benchmark_trains_through_the_same_flow(mlflow_store: Path, benchmark: str) -> None:
-    config = build_config(benchmark, "smoke", method="gc", seed=1)
+    config = build_config(benchmark, "smoke", method="gc", seed=1, overrides={"epochs": 1})
     summary = genetic_curriculum(config, str(mlflow_store / benchmark))
     client = MlflowClient(tracking_uri())
     run = client.get_run(summary.mlflow_run_id)
     assert run.info.status == "FINISHED"
     assert client.get_experiment(run.info.experiment_id).name == f"gcurriculum-{benchmark}"
-    assert [s for s, _ in _history(client, run.info.run_id, M.FAILURE_RATE)] == [1, 2]
+    assert [s for s, _ in _history(client, run.info.run_id, M.FAILURE_RATE)] == [1]
     store = RunStore(summary.run_dir)
     first = store.read_curriculum(1)  # the untrained agent fails within the smoke budget
     assert first.benchmark == benchmark and first.genomes

@@ -10,14 +10,17 @@ import time
 from pathlib import Path
 
 OPEN_AT_ONCE = """
-import sys, time
+import os, sys, time
 from pathlib import Path
 from tasks.tracking import client
-Path(sys.argv[1]).write_text("")  # imported: ready
-go = Path(sys.argv[2])
-while not go.exists():
-    time.sleep(0.005)
-print(len(client().search_experiments()))
+root, name, attempts = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+for attempt in range(attempts):  # a new store each time
+    os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{root / f'mlflow-{attempt}.db'}"
+    (root / f"ready-{attempt}-{name}").write_text("")
+    go = root / f"go-{attempt}"
+    while not go.exists():
+        time.sleep(0.005)
+    print(len(client().search_experiments()), flush=True)
 """
 
 
@@ -29,24 +32,21 @@ def _wait_for(paths: list[Path], seconds: float) -> None:
 
 
 def test_two_processes_opening_a_new_sqlite_store_at_once_both_succeed(tmp_path: Path) -> None:
-    for attempt in range(2):  # without the lock, each try of this failed one of the two
-        database = tmp_path / f"mlflow-{attempt}.db"
-        go = tmp_path / f"go-{attempt}"
-        ready = [tmp_path / f"ready-{attempt}-{i}" for i in range(2)]
-        env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{database}"}
-        processes = [
-            subprocess.Popen(
-                [sys.executable, "-c", OPEN_AT_ONCE, str(r), str(go)],
-                env=env,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-            )
-            for r in ready
-        ]
-        _wait_for(ready, 300)
-        go.write_text("")  # both start creating the store now
-        for process in processes:
-            out, err = process.communicate(timeout=300)
-            assert process.returncode == 0, err[-2000:]
-            assert out.split() == ["1"]  # MLflow's Default experiment, created once
+    attempts = 2  # without the lock, each try of this failed one of the two
+    processes = [
+        subprocess.Popen(
+            [sys.executable, "-c", OPEN_AT_ONCE, str(tmp_path), str(i), str(attempts)],
+            env={k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"},
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for i in range(2)
+    ]
+    for attempt in range(attempts):
+        _wait_for([tmp_path / f"ready-{attempt}-{i}" for i in range(2)], 300)
+        (tmp_path / f"go-{attempt}").write_text("")  # both start creating the store now
+    for process in processes:
+        out, err = process.communicate(timeout=300)
+        assert process.returncode == 0, err[-2000:]
+        assert out.split() == ["1"] * attempts  # MLflow's Default experiment, created once
