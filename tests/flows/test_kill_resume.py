@@ -3,10 +3,10 @@
 A real training process (``gcurriculum train``) is killed with SIGKILL — its whole process
 group, as a container kill would — in the GA, in training, between training and the commit, at
 a random moment of evaluation and just after a commit (each moment on one of the two backends),
-then resumed each time, on the session's Prefect server; a
-second process trains the same config straight through (sbx's on an ephemeral server of its
-own, as on a fresh machine). Per-epoch records, the final policy and MLflow's metric history must agree,
-with exactly one point per metric per epoch.
+then resumed each time, on the session's Prefect server. The same config trained straight
+through is the reference: sbx's in a process of its own on an ephemeral Prefect server, as on a
+fresh machine, sb3's in the test's process. Per-epoch records, the final policy and MLflow's
+metric history must agree, with exactly one point per metric per epoch.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
 from tests.agent_state import BACKENDS, same_weights
-from tests.cli import prefect_server_env
+from tests.cli import invoke_cli, prefect_server_env
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
@@ -89,11 +89,14 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     tmp_path: Path, backend: str
 ) -> None:
     args = [*ARGS, "--set", f"agent.backend={backend}"]
-    # the interrupted run on the session's server; the straight one (sbx's) as on a fresh
-    # machine, on a server of its own
-    own_server = backend == "sbx"
-    reference = _start(["train", *args, "--run-dir", "reference"], tmp_path, own_server)
-    assert reference.wait(timeout=600) == 0
+    # the interrupted run on the session's server; the straight one as on a fresh machine, on
+    # a server of its own (sbx), or in this process (sb3)
+    straight = ["train", *args, "--run-dir", "reference"]
+    if backend == "sbx":
+        assert _start(straight, tmp_path, own_server=True).wait(timeout=600) == 0
+    else:
+        trained = invoke_cli(*straight, cwd=tmp_path, tracking=tmp_path / "mlflow.db")
+        assert trained.returncode == 0, trained.stderr
     rng = random.Random(0)
     # a random moment of epoch 2's evaluation, as long as it took in the reference run
     evaluation = RunStore(tmp_path / "reference").read_manifest().epochs[1].eval_seconds

@@ -30,16 +30,6 @@ def three_epochs(mlflow_store: Path) -> RunStore:
     return RunStore(mlflow_store / "run")
 
 
-def test_buffers_of_the_newest_two_epochs_are_kept(three_epochs: RunStore) -> None:
-    assert KEPT_BUFFERS == 2
-    assert [three_epochs.has_buffers(e) for e in range(4)] == [False, False, True, True]
-    assert three_epochs.reachable_epochs() == [2, 3]
-    with pytest.raises(RollbackError, match=r"epoch 1's replay buffer was pruned; .* epoch 2, 3"):
-        three_epochs.rollback(1)
-    with pytest.raises(RollbackError, match="epoch 7 is not committed"):
-        three_epochs.rollback(7)
-
-
 def test_a_damaged_epoch_is_named_and_rolled_back(three_epochs: RunStore, mlflow_store) -> None:
     db = mlflow_store / "mlflow.db"
     old_run = three_epochs.read_manifest().mlflow_run_id
@@ -103,11 +93,20 @@ def test_resume_refuses_a_run_whose_test_set_is_missing_before_training(
     assert [r.epoch for r in store.read_manifest().epochs] == [1]
 
 
-def test_an_extended_run_makes_its_final_test_again_at_its_new_last_epoch(
+def test_buffers_are_pruned_and_an_extended_run_makes_its_final_test_again(
     three_epochs: RunStore,
 ) -> None:
-    """A final test scores the last epoch's policy: a run resumed to more epochs must not keep
-    the old one (its selected epoch may stay, so a cache on it alone returned epoch 3's)."""
+    """The replay buffers of the newest two epochs are kept (a rollback reaches those epochs
+    alone). A final test scores the last epoch's policy: a run resumed to more epochs must not
+    keep the old one (its selected epoch may stay, so a cache on it alone returned epoch 3's)."""
+    assert KEPT_BUFFERS == 2
+    assert [three_epochs.has_buffers(e) for e in range(4)] == [False, False, True, True]
+    assert three_epochs.reachable_epochs() == [2, 3]
+    with pytest.raises(RollbackError, match=r"epoch 1's replay buffer was pruned; .* epoch 2, 3"):
+        three_epochs.rollback(1)
+    with pytest.raises(RollbackError, match="epoch 7 is not committed"):
+        three_epochs.rollback(7)
+
     before = three_epochs.read_manifest()
     assert before.final_test is not None and before.final_test.final_epoch == 3
     config = before.config.model_copy(update={"epochs": 4})

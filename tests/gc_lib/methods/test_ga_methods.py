@@ -14,12 +14,12 @@ from gc_lib.rl.scenarios import ScenarioSampler
 from schemas.presets import build_config
 from tests.conftest import heuristic_policy
 
-POPULATION = 100
+POPULATION = 50
 
 
 def weak_lander(observations: np.ndarray) -> np.ndarray:
-    """gymnasium's heuristic lander at 75 % throttle: it fails ~15 % of random scenarios, so
-    the first population has a dozen failing parents and the GA breeds for all 4 iterations."""
+    """gymnasium's heuristic lander at 75 % throttle: it fails 6 of seed 1's first population
+    of 50 random scenarios, so the GA has parents to breed from for all 4 iterations."""
     return 0.75 * heuristic_policy(observations)
 
 
@@ -27,7 +27,7 @@ def weak_lander(observations: np.ndarray) -> np.ndarray:
 def curricula() -> dict[str, tuple[object, dict[float, int]]]:
     """Each GA method's curriculum, and which initial genome each initial gene belongs to."""
     out = {}
-    with RolloutPool("lunar-lander", 50) as pool:
+    with RolloutPool("lunar-lander", POPULATION) as pool:
         for method in ("gc", "gc-no-mutation", "gc-no-crossover", "random-failure", "single-run"):
             config = build_config(
                 "lunar-lander",
