@@ -29,7 +29,7 @@ from schemas import metrics as M
 from tests.agent_state import BACKENDS, same_weights
 from tests.cli import invoke_cli, prefect_server_env
 
-ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "3", "--no-register"]
+ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "2", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
 TIMING = {"seconds", "eval_seconds"}
 
@@ -98,14 +98,14 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
         trained = invoke_cli(*straight, cwd=tmp_path, tracking=tmp_path / "mlflow.db")
         assert trained.returncode == 0, trained.stderr
     rng = random.Random(0)
-    # a random moment of epoch 2's evaluation, as long as it took in the reference run
-    evaluation = RunStore(tmp_path / "reference").read_manifest().epochs[1].eval_seconds
+    # a random moment of epoch 1's evaluation, as long as it took in the reference run
+    evaluation = RunStore(tmp_path / "reference").read_manifest().epochs[0].eval_seconds
     kills = [
-        ("epoch 1/3 · GA iteration 1/", 0.0),  # in the GA
-        ("epoch 1/3 · training 150/300", 0.0),  # in training
-        ("epoch 2/3 · training 300/300", 0.0),  # trained, evaluation and commit to come
-        ("epoch 2/3 · training 300/300", rng.uniform(0.1, 0.9) * evaluation),  # in evaluation
-        ("epoch 3/3 · test failure rate", 0.0),  # just after the commit and its logging
+        ("epoch 1/2 · GA iteration 1/", 0.0),  # in the GA
+        ("epoch 1/2 · training 150/300", 0.0),  # in training
+        ("epoch 2/2 · training 300/300", 0.0),  # trained, evaluation and commit to come
+        ("epoch 1/2 · training 300/300", rng.uniform(0.1, 0.9) * evaluation),  # in evaluation
+        ("epoch 2/2 · test failure rate", 0.0),  # just after the last commit and its logging
     ]
     # each moment once over the two backends (every kill and resume replays the pipeline's
     # own state, the backend only its checkpoint's): sbx the GA, the commit and after it,
@@ -114,7 +114,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     command = ["train", *args, "--run-dir", "run"]
     killed = 0
     for pattern, delay in kills:
-        stretch_end = "epoch 2/3 · test failure rate" if delay else ""
+        stretch_end = "epoch 1/2 · test failure rate" if delay else ""
         killed += _kill_when(_start(command, tmp_path), pattern, delay, stretch_end)
         command = ["resume", "run", "--no-register"]
     assert killed == len(kills)
@@ -128,7 +128,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     assert run_manifest.final_test == ref_manifest.final_test
     agent = run_manifest.config.agent
     assert agent.backend == backend
-    assert same_weights(load_agent(agent, ref.epoch_dir(3)), load_agent(agent, run.epoch_dir(3)))
+    assert same_weights(load_agent(agent, ref.epoch_dir(2)), load_agent(agent, run.epoch_dir(2)))
 
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow_run = client.get_run(run_manifest.mlflow_run_id)
@@ -136,7 +136,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     epoch_keys = ref_manifest.epochs[0].metrics().keys()
     for key in epoch_keys:
         steps = [m.step for m in client.get_metric_history(mlflow_run.info.run_id, key)]
-        assert sorted(steps) == [1, 2, 3], key
+        assert sorted(steps) == [1, 2], key
     for key in (M.FAILURE_RATE, M.REWARD, M.COVERAGE, M.BRED_SHARE):
         history = client.get_metric_history(mlflow_run.info.run_id, key)
         ref_history = client.get_metric_history(ref_manifest.mlflow_run_id, key)

@@ -30,6 +30,7 @@ from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write
 from stack.credentials import is_secret
 from stack.processes import recorded_pid
 from stack.services import DATABASES, SERVICES
+from tests.cli import invoke_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 HAS_POSTGRES = bool(list(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))) or bool(
@@ -204,11 +205,13 @@ def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Pop
 
 @needs_postgres
 def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tables(
-    stack,
+    stack, prefect_server, mlflow_store: Path
 ) -> None:
     """``dask scheduler`` and two ``dask worker`` processes started on their own, the way a
     user's cluster runs; the runs report to the stack's servers with the endpoints and
-    credentials the flow hands them. A worker that cannot see the run directory is refused."""
+    credentials the flow hands them, and give the tables of the same grid trained embedded (in
+    this process, on the test's Prefect server and a SQLite store). A worker that cannot see
+    the run directory is refused."""
     _, values, tmp_path = stack
     env = _client_env(values, tmp_path / "client-home")
     env["GCURRICULUM_PIN_CPU"] = "0"
@@ -264,11 +267,12 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
         )
         assert cluster.returncode == 0, cluster.stderr[-3000:]
         assert _worker_secrets(address) == {}  # the tasks' credentials left with them
-        embedded = _compare(
-            ["--spec", str(spec), "--dir", "embedded", "--workers", "1"], env, tmp_path
-        )
+        embedded = invoke_cli(
+            "compare", "--spec", str(spec), "--dir", "embedded", "--workers", "1",
+            cwd=mlflow_store, tracking=mlflow_store / "mlflow.db",
+        )  # fmt: skip
         assert embedded.returncode == 0, embedded.stderr[-3000:]
-        assert _tables(tmp_path / "on-cluster") == _tables(tmp_path / "embedded")
+        assert _tables(tmp_path / "on-cluster") == _tables(mlflow_store / "embedded")
 
         if os.geteuid() != 0:
             return  # a mount namespace of one's own needs root
