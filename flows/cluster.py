@@ -40,20 +40,25 @@ def endpoints() -> dict[str, str]:
 
 
 @contextmanager
-def environment(values: Mapping[str, str]) -> Iterator[None]:
-    """``values`` in this process's environment while the block runs, and afterwards the
-    environment as it was: a shared Dask worker keeps no server credentials of a task after
-    it ends (each variable set back, or removed where it was not set)."""
+def environment(values: Mapping[str, str | None]) -> Iterator[None]:
+    """``values`` in this process's environment while the block runs (None: the variable
+    removed), and afterwards the environment as it was: a shared Dask worker keeps no server
+    credentials of a task after it ends (each variable set back, or removed where it was not
+    set)."""
     before = {key: os.environ.get(key) for key in values}
-    os.environ.update(values)
+    _set(values)
     try:
         yield
     finally:
-        for key, value in before.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+        _set(before)
+
+
+def _set(values: Mapping[str, str | None]) -> None:
+    for key, value in values.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
 
 
 def _scheduler_host(address: str) -> str | None:

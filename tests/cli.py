@@ -11,12 +11,12 @@ import os
 import subprocess
 import sys
 import traceback
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from typer.testing import CliRunner
 
+from flows.cluster import environment
 from gcurriculum import app
 
 
@@ -57,29 +57,6 @@ class Invocation:
     stderr: str
 
 
-@contextlib.contextmanager
-def _environment(cwd: Path, values: dict[str, str | None]) -> Iterator[None]:
-    """``cwd`` as the working directory and ``values`` in the environment (None: unset), both
-    restored after."""
-    before = {key: os.environ.get(key) for key in values}
-    here = Path.cwd()
-    try:
-        for key, value in values.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
-        os.chdir(cwd)
-        yield
-    finally:
-        os.chdir(here)
-        for key, value in before.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
-
-
 def invoke_cli(
     *args: str, cwd: Path, tracking: Path | None = None, columns: int = 200
 ) -> Invocation:
@@ -87,7 +64,8 @@ def invoke_cli(
     command's own default, ``columns`` wide), in this process. An exception the app lets
     through ends as it would a process: exit status 1, its traceback on stderr."""
     tracking_uri = None if tracking is None else f"sqlite:///{tracking}"
-    with _environment(cwd, {"MLFLOW_TRACKING_URI": tracking_uri, "COLUMNS": str(columns)}):
+    values = {"MLFLOW_TRACKING_URI": tracking_uri, "COLUMNS": str(columns)}
+    with environment(values), contextlib.chdir(cwd):
         result = CliRunner().invoke(app, list(args))
     stderr = result.stderr
     if result.exception is not None and not isinstance(result.exception, SystemExit):
