@@ -100,7 +100,7 @@ def train_run(config: RunConfig, run_dir: str, servers: dict[str, str]) -> RunSu
     from flows.genetic_curriculum import genetic_curriculum
 
     with environment(servers):  # none of it left on a shared worker after the run
-        return genetic_curriculum(config, run_dir, False)
+        return genetic_curriculum(config, run_dir, False, cores=1)
 
 
 def submission_order(configs: list[RunConfig]) -> list[int]:
@@ -158,7 +158,7 @@ def _serial(
     for index, (config, run_dir) in enumerate(zip(configs, run_dirs, strict=True)):
         try:
             RunStore(run_dir).check_free()
-            done[index] = genetic_curriculum(config, run_dir, False)
+            done[index] = genetic_curriculum(config, run_dir, False)  # alone: maybe 2 cores
         except RunDirBusy:
             busy.append(index)
         except Exception as error:  # a run's failure is reported, the grid goes on

@@ -23,7 +23,8 @@ def _pct(p: float, se: float) -> str:
 
 def summary_table(summary: RunSummary) -> Table:
     """One row per epoch: test (and validation) failures, reward, curriculum (its coverage in
-    training and the share the GA bred), GA, steps."""
+    training and the share the GA bred), GA, steps, and the epoch's wall seconds (since the
+    epoch before's commit; older records: its phases' seconds summed)."""
     table = Table(title=f"{summary.experiment_name} · run {summary.mlflow_run_id}", box=SIMPLE)
     columns = ("epoch", "fail %", "valid %", "reward", "curric", "cover", "bred", "GA it", "dist")
     for column in (*columns, "steps", "sec"):
@@ -44,7 +45,7 @@ def summary_table(summary: RunSummary) -> Table:
             f"{m[M.ITERATIONS]:.0f}",
             f"{m[M.TRAIN_DISTANCE]:.2f}",
             f"{m[M.ENV_STEPS_TOTAL]:.0f}",
-            f"{m[M.EPOCH_SECONDS]:.0f}",
+            f"{m.get(M.WALL_SECONDS, m[M.EPOCH_SECONDS]):.0f}",
         )
     return table
 

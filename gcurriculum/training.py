@@ -51,17 +51,29 @@ def _check_memory(config: RunConfig) -> None:
         raise UsageError(str(error)) from None
 
 
-def _run_training(config: RunConfig, run_dir: str, register: bool) -> None:
+CORES_HELP = (
+    "Processes, one core each: 2 or more evaluate each epoch beside the next one's search and "
+    "training (same results); default: 2 when a second core is free, else 1."
+)
+Cores = Annotated[int | None, typer.Option(min=1, help=CORES_HELP)]
+
+
+def _run_training(config: RunConfig, run_dir: str, register: bool, cores: int | None) -> None:
     """Run the training flow; on Ctrl-C say how to continue (committed epochs are kept)."""
     from flows.genetic_curriculum import genetic_curriculum
     from gc_lib.results.run_store import RunDirBusy, RunStore
+    from gc_lib.system.threads import requested_processes
 
     try:
         RunStore(run_dir).check_free()  # fail fast, before Prefect starts
+        if cores is None:
+            requested_processes()
     except RunDirBusy as error:
         raise fail(f"run_dir: {error}") from None
+    except ValueError as error:
+        raise fail(str(error)) from None
     with interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
-        summary = genetic_curriculum(config, run_dir, register)
+        summary = genetic_curriculum(config, run_dir, register, cores)
     print_summary(summary)
 
 
@@ -84,6 +96,7 @@ def train(
         Path | None, typer.Option(help="Run directory (default: a new one under runs/).")
     ] = None,
     register: Annotated[bool, typer.Option(help="Register the final policy in MLflow.")] = True,
+    cores: Cores = None,
     env_id: Annotated[
         str | None,
         typer.Option(
@@ -124,7 +137,7 @@ def train(
         raise fail(str(error)) from None
     from flows.genetic_curriculum import default_run_dir
 
-    _run_training(config, str(run_dir) if run_dir else default_run_dir(config), register)
+    _run_training(config, str(run_dir) if run_dir else default_run_dir(config), register, cores)
 
 
 def _parse_failure(text: str) -> dict[str, Any]:
@@ -191,6 +204,7 @@ def resume(
         ),
     ] = None,
     register: Annotated[bool, typer.Option(help="Register the final policy in MLflow.")] = True,
+    cores: Cores = None,
 ) -> None:
     """Continue a run after its last committed epoch (same MLflow run)."""
     from gc_lib.results.run_store import (
@@ -224,4 +238,4 @@ def resume(
         raise fail(str(error)) from None
     except RunDirBusy as error:
         raise fail(f"run_dir: {error}") from None
-    _run_training(config, str(run_dir), register)
+    _run_training(config, str(run_dir), register, cores)

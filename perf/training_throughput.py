@@ -21,6 +21,13 @@ Where the time goes: during the timed steps the agent's ``train`` (gradient upda
 ``predict`` (the exploration action) and the environment's ``step`` are timed; "other" is the
 rest of SB3's loop (replay buffer, callbacks, bookkeeping).
 
+Against the machine's ceiling (`update_flops`, `ceiling`): for the SBX cases the update's
+floating-point work is counted from its networks (every matrix product a SAC or TD3 update
+computes, forward and backward, at the batch size), and the same process times a jitted chain
+of XLA matrix products of exactly those shapes (forward, input gradient, weight gradient) on
+its one pinned core: the GFLOP/s that core reaches on the update's shapes. The table gives the
+update's GFLOP/s and its share of that ceiling; the CPU is in the header.
+
     python perf/training_throughput.py                 # every case, 2 repeats
     python perf/training_throughput.py --cases lunar-64 --repeats 3
 """
@@ -28,6 +35,7 @@ rest of SB3's loop (replay buffer, callbacks, bookkeeping).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import statistics
@@ -68,6 +76,71 @@ def _timed(obj: Any, name: str, totals: dict[str, float]) -> None:
             totals[name] += time.perf_counter() - start
 
     setattr(obj, name, wrapper)
+
+
+def _layers(sizes: list[int]) -> list[tuple[int, int]]:
+    return list(itertools.pairwise(sizes))
+
+
+def update_flops(algorithm: str, obs: int, act: int, arch: list[int], batch: int) -> float:
+    """Floating-point operations of one gradient update (SBX's SAC or TD3, two critics): 2·b·i·o
+    per matrix product of a (b, i) by (i, o) layer, three per layer trained (forward, input
+    and weight gradients), two where only the input's gradient flows (the critics in the
+    actor's loss). SAC: the actor on the next and the current observations, two target and two
+    trained critics, both critics in the actor's loss; TD3: the target actor, two target and
+    two trained critics every update, the actor and the first critic every second (policy
+    delay 2). Element-wise work (activations, Adam, the entropy coefficient) is left out."""
+    actor = sum(
+        2 * batch * i * o for i, o in _layers([obs, *arch, act * (2 if algorithm == "sac" else 1)])
+    )
+    critic = sum(2 * batch * i * o for i, o in _layers([obs + act, *arch, 1]))
+    if algorithm == "sac":
+        return actor * (1 + 3) + critic * (2 + 2 * 3 + 2 * 2)
+    critics = actor + critic * (2 + 2 * 3)
+    return critics + (actor * 3 + critic * 2) / 2
+
+
+def ceiling(
+    algorithm: str, obs: int, act: int, arch: list[int], batch: int, repeats: int = 50
+) -> float:
+    """GFLOP/s of a jitted chain of the update's layer products (each layer's forward, input
+    gradient and weight gradient, actor's and critic's; 8 dependent passes in one call) on this
+    process's core."""
+    import jax
+    import jax.numpy as jnp
+
+    heads = 2 if algorithm == "sac" else 1  # SAC's actor: the mean and the log-std
+    shapes = _layers([obs, *arch, heads * act]) + _layers([obs + act, *arch, 1])
+    key = jax.random.PRNGKey(0)
+    operands = []
+    for i, o in shapes:
+        key, a, b, c = jax.random.split(key, 4)
+        operands.append(
+            (
+                jax.random.normal(a, (batch, i)),
+                jax.random.normal(b, (i, o)),
+                jax.random.normal(c, (batch, o)),
+            )
+        )
+
+    passes = 8  # as the 8 fused updates of one jitted call; each pass depends on the last
+
+    @jax.jit
+    def chain(operands: list[tuple[Any, Any, Any]]) -> Any:
+        def one(_: int, total: Any) -> Any:
+            for x, w, g in operands:
+                x = x + 1e-30 * total
+                total += jnp.sum(x @ w) + jnp.sum(g @ w.T) + jnp.sum(x.T @ g)
+            return total
+
+        return jax.lax.fori_loop(0, passes, one, jnp.zeros(()))
+
+    chain(operands).block_until_ready()
+    start = time.perf_counter()
+    for _ in range(repeats):
+        chain(operands).block_until_ready()
+    seconds = (time.perf_counter() - start) / repeats
+    return passes * sum(3 * 2 * batch * i * o for i, o in shapes) / seconds / 1e9
 
 
 def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -> dict[str, float]:
@@ -127,7 +200,18 @@ def measure(case: str, backend: str, fused: int, steps: int, model_class: str) -
     start = time.perf_counter()
     learn_steps(model, steps, seed=1, progress=None)
     seconds = time.perf_counter() - start
+    roofline = {}
+    if backend == "sbx" and model_class == "project":
+        obs, act = env.observation_space.shape[0], env.action_space.shape[0]
+        arch, batch = list(config.agent.net_arch), config.agent.batch_size
+        flops = update_flops(config.agent.algorithm, obs, act, arch, batch)
+        updates = steps * config.agent.gradient_steps / config.agent.train_freq
+        roofline = {
+            "update_gflops": flops * updates / totals["train"] / 1e9,
+            "ceiling_gflops": ceiling(config.agent.algorithm, obs, act, arch, batch),
+        }
     return {
+        **roofline,
         "steps_per_second": steps / seconds,
         "update_ms": 1000 * totals["train"] / steps,
         "action_ms": 1000 * totals["predict"] / steps,
@@ -186,9 +270,13 @@ def main() -> None:
                     f"{row['steps_per_second']:7.1f} steps/s",
                     file=sys.stderr,
                 )
+    from gc_lib.system.host import host_description
+
+    print(f"\n{host_description()}")
     print(
         "\n| case | backend | training steps/s (median, range) | × SB3 | update | action | env "
-        "| other |  (ms per step)\n|---|---|---:|---:|---:|---:|---:|---:|"
+        "| other | update GFLOP/s | ceiling GFLOP/s | share |  (ms per step)"
+        "\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
     for case in cases:
         sb3 = statistics.median(r["steps_per_second"] for r in results[(case, "SB3")])
@@ -202,9 +290,14 @@ def main() -> None:
                 statistics.median(r[k] for r in rows)
                 for k in ("update_ms", "action_ms", "env_ms", "other_ms")
             ]
+            roof = "| — | — | — |"
+            if "update_gflops" in rows[0]:
+                done = statistics.median(r["update_gflops"] for r in rows)
+                peak = statistics.median(r["ceiling_gflops"] for r in rows)
+                roof = f"| {done:.1f} | {peak:.1f} | {done / peak:.2f} |"
             print(
                 f"| {case} | {variant.label} | {median:.0f} ({min(rates):.0f}–{max(rates):.0f}) "
-                f"| {median / sb3:.2f} | " + " | ".join(f"{p:.2f}" for p in parts) + " |"
+                f"| {median / sb3:.2f} | " + " | ".join(f"{p:.2f}" for p in parts) + f" {roof}"
             )
 
 

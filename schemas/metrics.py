@@ -84,6 +84,11 @@ SEARCH_SECONDS = _m("timing/search_seconds", "Seconds of the search.")
 TRAIN_SECONDS = _m("timing/train_seconds", "Seconds of training.")
 EVAL_SECONDS = _m("timing/eval_seconds", "Seconds of evaluation (test and validation sets).")
 EPOCH_SECONDS = _m("timing/epoch_seconds", "The three together.")
+WALL_SECONDS = _m(
+    "timing/wall_seconds",
+    "Wall-clock seconds since the epoch before's commit: below epoch_seconds where a lone run "
+    "evaluated the epoch before beside this one's search and training.",
+)
 
 TRAIN_EPISODES = _m("training/episodes", "Training episodes played.")
 TRAIN_FAILURE_RATE = _m("training/failure_rate", "Share of training episodes that failed.")

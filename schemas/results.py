@@ -69,6 +69,9 @@ class SearchStats(_Record):
         "one: the number that says whether breeding shaped the curriculum. 0 without a GA.",
     )
     seconds: float = Field(ge=0)
+    started_at_seconds: float | None = Field(
+        None, ge=0, description="When the search began (Unix time; None in older records)."
+    )
     extra: dict[str, float] = Field(
         default_factory=dict,
         description="Method-specific search metrics (logged as search_<key>), e.g. SPDL's KL.",
@@ -102,6 +105,13 @@ class TrainStats(_Record):
     )
     adversary_steps: int = Field(0, ge=0, description="Adversary training steps this epoch.")
     seconds: float = Field(ge=0)
+    cpu_seconds: float | None = Field(
+        None,
+        ge=0,
+        description="CPU time the training process used meanwhile, all its threads (None in "
+        "older records): about ``seconds`` on a core of its own, well below it when another "
+        "process shared the core, above it when XLA computed on more than one.",
+    )
 
 
 class CurriculumRetest(_Record):
@@ -154,6 +164,17 @@ class EpochRecord(_Record):
         None, description="The epoch's policy on the validation set (None: no validation set)."
     )
     eval_seconds: float = Field(ge=0)
+    wall_seconds: float | None = Field(
+        None,
+        ge=0,
+        description="Wall-clock time from the previous epoch's commit (or this epoch's search, "
+        "whichever came later) to this commit (None in older records): the search, training "
+        "and evaluation seconds together where they ran one after the other, less where the "
+        "epoch before's evaluation ran beside this epoch's search and training.",
+    )
+    committed_at_seconds: float | None = Field(
+        None, ge=0, description="When the epoch was committed (Unix time; None in older records)."
+    )
     env_steps_total: int = Field(ge=0, description="Training + GA env steps since the start.")
     curriculum_failed_again: float | None = Field(
         None,
@@ -189,6 +210,7 @@ class EpochRecord(_Record):
             M.TRAIN_SECONDS: train.seconds,
             M.EVAL_SECONDS: self.eval_seconds,
             M.EPOCH_SECONDS: ga.seconds + train.seconds + self.eval_seconds,
+            **({} if self.wall_seconds is None else {M.WALL_SECONDS: self.wall_seconds}),
             M.TRAIN_EPISODES: float(train.episodes),
             M.TRAIN_FAILURE_RATE: train.failures / train.episodes if train.episodes else 0.0,
             M.TRAIN_DISTANCE: train.mean_genetic_distance,

@@ -18,6 +18,7 @@ from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.results.reporting import epochs_markdown
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.evaluation import play, summarize
+from gc_lib.rl.rollout import EpisodeResult
 from gc_lib.rl.scenarios import held_out_scenarios
 from schemas.config import RunConfig
 from schemas.naming import artifact_key
@@ -39,27 +40,63 @@ def _example_observations(config: RunConfig, store: RunStore, count: int = 4) ->
     return np.stack(observations).astype(np.float32)
 
 
+def final_test_epochs(manifest: RunManifest, config: RunConfig) -> list[int]:
+    """The epochs the final test still has to play: the last and the selected one (once
+    each), none without a final test set or when the manifest's final test already scored
+    them on a set of the configured size."""
+    if not config.final_test_set_size:
+        return []
+    selected = manifest.selected_epoch
+    done = manifest.final_test
+    if (
+        done is not None
+        and done.final_epoch in (None, manifest.last_epoch)
+        and done.selected_epoch == selected
+        and done.scenarios == config.final_test_set_size
+    ):
+        return []
+    return list(dict.fromkeys((manifest.last_epoch, selected)))
+
+
+@task(name="final-test-part", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
+def final_test_part_task(
+    handle: RunHandle, epoch: int, start: int = 0, stop: int | None = None
+) -> list[EpisodeResult]:
+    """``epoch``'s policy on the final test set's scenarios ``start`` to ``stop`` (None: to
+    the end; writes nothing): the final test split over a lone run's processes. A scenario
+    plays the same in any slice (`gc_lib.rl.policies.act`), so the slices joined in order are
+    the whole set's results."""
+    store, config = run_context(handle)
+    scenarios = held_out_scenarios(config.benchmark, config.final_test_set_size)[start:stop]
+    policy = epoch_policy(config, store, epoch)
+    return play(config.benchmark, [(policy, scenarios)], env_kwargs(config), config.rollout_envs)[0]
+
+
 @task(name="final-test", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
-def final_test_task(handle: RunHandle) -> FinalTest | None:
-    """Test the final and the validation-selected policies on the final test set (once)."""
+def final_test_task(
+    handle: RunHandle, played: dict[int, list[EpisodeResult]] | None = None
+) -> FinalTest | None:
+    """Test the final and the validation-selected policies on the final test set (once).
+
+    Args:
+        handle: the run.
+        played: epochs' results on the whole final test set played already
+            (`final_test_part_task`); the others are played here.
+    """
     logger = get_run_logger()
     store, config = run_context(handle)
     manifest = store.read_manifest()
-    if not config.final_test_set_size:
-        return None
-    selected = manifest.selected_epoch
-    if (
-        manifest.final_test is not None
-        and manifest.final_test.final_epoch in (None, manifest.last_epoch)
-        and manifest.final_test.selected_epoch == selected
-        and (manifest.final_test.scenarios == config.final_test_set_size)
-    ):
+    epochs = final_test_epochs(manifest, config)
+    if not epochs:
         return manifest.final_test
+    selected = manifest.selected_epoch
     scenarios = held_out_scenarios(config.benchmark, config.final_test_set_size)
-    epochs = list(dict.fromkeys((manifest.last_epoch, selected)))
-    jobs = [(epoch_policy(config, store, epoch), scenarios) for epoch in epochs]
-    played = play(config.benchmark, jobs, env_kwargs(config), config.rollout_envs)
-    evaluated = {epoch: summarize(results) for epoch, results in zip(epochs, played, strict=True)}
+    played = dict(played or {})
+    todo = [epoch for epoch in epochs if epoch not in played]
+    jobs = [(epoch_policy(config, store, epoch), scenarios) for epoch in todo]
+    results = play(config.benchmark, jobs, env_kwargs(config), config.rollout_envs)
+    played |= zip(todo, results, strict=True)
+    evaluated = {epoch: summarize(played[epoch]) for epoch in epochs}
     final_test = FinalTest(
         scenarios=len(scenarios),
         final_epoch=manifest.last_epoch,

@@ -162,6 +162,7 @@ def _create(config: RunConfig, store: RunStore) -> RunHandle:
 def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
     """GA with the frozen policy of epoch - 1; writes epochs/<epoch>/curriculum.json."""
     logger = get_run_logger()
+    started = time.time()
     store, config = run_context(handle)
     policy = epoch_policy(config, store, epoch - 1)
     envs = min(config.rollout_envs, config.ga.population_size)
@@ -207,9 +208,10 @@ def generate_curriculum_task(handle: RunHandle, epoch: int) -> SearchStats:
         genomes=result.genomes,
         realised=result.realised,
     )
+    stats = result.stats.model_copy(update={"started_at_seconds": started})
     store.write_curriculum(curriculum)
-    store.write_ga_stats(epoch, result.stats)
-    return result.stats
+    store.write_ga_stats(epoch, stats)
+    return stats
 
 
 @task(name="train-epoch", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
@@ -236,7 +238,9 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
         store.epoch_dir(epoch),
         report,
     )
+    cpu = time.process_time()
     stats = get_method(config.method).train(request)
+    stats = stats.model_copy(update={"cpu_seconds": time.process_time() - cpu})
     store.write_train_stats(epoch, stats)
     return stats
 

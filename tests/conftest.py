@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
@@ -13,6 +14,10 @@ from gc_lib.benchmarks.lunar_lander import heuristic_actions as heuristic_policy
 from tests.fixtures import mlflow_store, prefect_server  # noqa: F401  (fixtures for the suite)
 
 torch.set_num_threads(1)  # as every run; a CPU of its own comes with the first task
+# One process per run, in the test's process or in the CLI processes tests start, whatever CPUs
+# happen to be unclaimed when it starts: a run's second process (tests/flows/test_lone_run.py
+# asks for it) would only compete with the other pytest worker for the same two cores.
+os.environ.setdefault("GCURRICULUM_CORES", "1")
 
 
 def _absl_handler_on_the_real_stderr() -> None:

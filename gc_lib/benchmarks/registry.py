@@ -156,3 +156,19 @@ def make_env(benchmark: str, render_mode: str | None = None, **kwargs: Any) -> S
             )
         return get_benchmark(benchmark).make(render_mode=render_mode, **kwargs)
     return GymScenarioEnv(benchmark, render_mode=render_mode, **kwargs)
+
+
+def made_in_any_process(benchmark: str) -> bool:
+    """Whether a fresh Python process can make ``benchmark`` from its name alone (a worker
+    process of the run can): a built-in benchmark, a gymnasium id naming the module that
+    registers it (``my_package.envs:MyEnv-v0``), or one gymnasium registers itself. An id
+    registered only by code this process ran (a script's ``gym.register``) is not.
+
+    Args:
+        benchmark: a built-in benchmark's name or a gymnasium id.
+    """
+    if is_builtin(benchmark) or ":" in benchmark:
+        return True
+    spec = gym.envs.registration.registry.get(benchmark)
+    entry = getattr(spec, "entry_point", None)
+    return isinstance(entry, str) and entry.startswith(("gymnasium.", "gymnasium_robotics."))

@@ -31,6 +31,7 @@ import fcntl
 import json
 import pickle
 import shutil
+import time
 import zipfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -443,7 +444,11 @@ class RunStore:
         ga = SearchStats.model_validate_json(self.ga_stats_path(epoch).read_text())
         train = self.read_train_stats(epoch)
         manifest = self.read_manifest()
-        previous_steps = manifest.epochs[-1].env_steps_total if manifest.epochs else 0
+        previous = manifest.epochs[-1] if manifest.epochs else None
+        previous_steps = previous.env_steps_total if previous else 0
+        now = time.time()
+        began = previous.committed_at_seconds if previous else None
+        since = [t for t in (ga.started_at_seconds, began) if t is not None]
         record = EpochRecord(
             epoch=epoch,
             ga=ga,
@@ -451,6 +456,8 @@ class RunStore:
             evaluation=evaluation,
             validation=validation,
             eval_seconds=eval_seconds,
+            wall_seconds=max(0.0, now - max(since)) if since else None,
+            committed_at_seconds=now,
             env_steps_total=previous_steps + ga.env_steps + train.steps + train.adversary_steps,
             curriculum_failed_again=retest.failed_again if retest else None,
         )

@@ -31,7 +31,6 @@ from tests.cli import invoke_cli, prefect_server_env
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "2", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
-TIMING = {"seconds", "eval_seconds"}
 
 
 def _start(args: list[str], cwd: Path, own_server: bool = False) -> subprocess.Popen[str]:
@@ -78,7 +77,7 @@ def _kill_when(
 
 def _without_timing(value: object) -> object:
     if isinstance(value, dict):
-        return {k: _without_timing(v) for k, v in value.items() if k not in TIMING}
+        return {k: _without_timing(v) for k, v in value.items() if not k.endswith("seconds")}
     if isinstance(value, list):
         return [_without_timing(v) for v in value]
     return value
