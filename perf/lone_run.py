@@ -37,14 +37,7 @@ from typing import Any
 
 from gc_lib.system.host import host_description
 from gc_lib.system.threads import free_cpus, machine_cpus
-
-
-def _untimed(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _untimed(v) for k, v in value.items() if not k.endswith("seconds")}
-    if isinstance(value, list):
-        return [_untimed(v) for v in value]
-    return value
+from schemas.results import without_timings
 
 
 def _train(directory: Path, cores: int, args: argparse.Namespace) -> dict[str, Any]:
@@ -103,8 +96,8 @@ def main() -> None:
             print(f"repeat {repeat + 1}, {cores} process(es): {run['wall']:.0f} s", flush=True)
     reference = runs[1][0]["manifest"]
     identical = all(
-        _untimed(r["manifest"]["epochs"]) == _untimed(reference["epochs"])
-        and _untimed(r["manifest"]["final_test"]) == _untimed(reference["final_test"])
+        without_timings(r["manifest"]["epochs"]) == without_timings(reference["epochs"])
+        and without_timings(r["manifest"]["final_test"]) == without_timings(reference["final_test"])
         for rs in runs.values()
         for r in rs
     )

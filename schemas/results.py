@@ -227,6 +227,21 @@ class EpochRecord(_Record):
         return out
 
 
+def without_timings(value: object) -> object:
+    """A record's model dump (``model_dump()``) without its timings: every field named
+    ``*seconds``, at any depth. Two runs of one config and seed on one CPU model agree on the
+    rest, however their phases were scheduled.
+
+    Args:
+        value: a dump (dicts, lists and plain values).
+    """
+    if isinstance(value, dict):
+        return {k: without_timings(v) for k, v in value.items() if not k.endswith("seconds")}
+    if isinstance(value, list):
+        return [without_timings(v) for v in value]
+    return value
+
+
 def select_epoch(records: list[EpochRecord]) -> int:
     """The epoch whose policy a user would deploy: lowest validation failure rate, then highest
     validation reward, then the later epoch. Without validation results: the last epoch.

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import logging
 import os
 import signal
 import sys
@@ -53,9 +54,8 @@ def _start_worker(parent: int) -> None:
     # Ctrl-C reaches the whole process group: the run answers it (and kills its workers), a
     # worker would only print a traceback of its own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from flows.quiet import apply_defaults
-
-    apply_defaults()
+    # the run's quiet defaults (flows.quiet) came with its environment; its logging filters not
+    logging.getLogger("EventsWorker").setLevel(logging.ERROR)
     import tasks.finish  # noqa: F401  (JAX, torch, MLflow, the tasks: loaded while idle)
 
 

@@ -26,6 +26,7 @@ from mlflow import MlflowClient
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
+from schemas.results import without_timings
 from tests.agent_state import BACKENDS, same_weights
 from tests.cli import invoke_cli, prefect_server_env
 
@@ -75,14 +76,6 @@ def _kill_when(
     return timer is not None and process.returncode == -signal.SIGKILL
 
 
-def _without_timing(value: object) -> object:
-    if isinstance(value, dict):
-        return {k: _without_timing(v) for k, v in value.items() if not k.endswith("seconds")}
-    if isinstance(value, list):
-        return [_without_timing(v) for v in value]
-    return value
-
-
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     tmp_path: Path, backend: str
@@ -122,8 +115,8 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     ref, run = RunStore(tmp_path / "reference"), RunStore(tmp_path / "run")
     ref_manifest, run_manifest = ref.read_manifest(), run.read_manifest()
     assert all(r.ga.iterations >= 2 for r in ref_manifest.epochs)  # bred populations too
-    ref_epochs = [_without_timing(r.model_dump()) for r in ref_manifest.epochs]
-    assert [_without_timing(r.model_dump()) for r in run_manifest.epochs] == ref_epochs
+    ref_epochs = [without_timings(r.model_dump()) for r in ref_manifest.epochs]
+    assert [without_timings(r.model_dump()) for r in run_manifest.epochs] == ref_epochs
     assert run_manifest.final_test == ref_manifest.final_test
     agent = run_manifest.config.agent
     assert agent.backend == backend

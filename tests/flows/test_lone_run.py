@@ -24,7 +24,7 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
 from schemas.presets import build_config
-from schemas.results import RunManifest
+from schemas.results import RunManifest, without_timings
 from tests.agent_state import same_weights
 from tests.cli import invoke_cli, prefect_server_env
 
@@ -36,20 +36,13 @@ def _config():
     return build_config("lunar-lander", "smoke", seed=0, overrides=OVERRIDES)
 
 
-def _untimed(value: object) -> object:
-    """A record without its timings (every ``*seconds`` field)."""
-    if isinstance(value, dict):
-        return {k: _untimed(v) for k, v in value.items() if not k.endswith("seconds")}
-    if isinstance(value, list):
-        return [_untimed(v) for v in value]
-    return value
-
-
 def _same_records(run: RunManifest, reference: RunManifest) -> None:
-    assert [_untimed(r.model_dump()) for r in run.epochs] == [
-        _untimed(r.model_dump()) for r in reference.epochs
+    assert [without_timings(r.model_dump()) for r in run.epochs] == [
+        without_timings(r.model_dump()) for r in reference.epochs
     ]
-    assert _untimed(run.final_test.model_dump()) == _untimed(reference.final_test.model_dump())
+    assert without_timings(run.final_test.model_dump()) == without_timings(
+        reference.final_test.model_dump()
+    )
 
 
 @pytest.fixture(scope="module")
