@@ -103,7 +103,9 @@ def _alive(pid: int) -> bool:
 def test_a_killed_run_takes_its_evaluating_worker_with_it(reference: Path, tmp_path: Path) -> None:
     """SIGKILL to the run's process alone (not its group: nothing else is told) while its
     worker evaluates epoch 1: the worker dies too, commits nothing, and a resume ends as the
-    run on one process."""
+    run on one process. (``python -m gcurriculum`` runs gcurriculum/__main__.py, which calls
+    ``main()`` with no ``if __name__ == "__main__":`` guard: a worker spawned as Python's
+    spawn does by default would run it again, training a second run inside the worker.)"""
     env = {**os.environ, **prefect_server_env(), "GCURRICULUM_CORES": "2"}
     env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"
     command = [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--seed", "0"]
