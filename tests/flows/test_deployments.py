@@ -25,7 +25,8 @@ def test_deployment_parameters_round_trip_and_schedule() -> None:
     assert RunConfig.model_validate(deployment.parameters["config"]) == config
     assert deployment.schedules[0].schedule.cron == "0 3 * * *"
     schema = deployment._parameter_openapi_schema.model_dump()
-    assert set(schema["properties"]) == {"config", "run_dir", "register_model"}
+    assert set(schema["properties"]) == {"config", "run_dir", "register_model", "cores"}
+    assert schema["properties"]["cores"]["default"] is None  # two when the other core is free
     assert set(deployment.tags) == {"lunar-lander", "base", "demo"}
 
 
