@@ -109,8 +109,8 @@ def _overlapped(handle: RunHandle, config: RunConfig, workers: RunWorkers, proce
     policy's beside the last evaluation, the selected one's split over every process.
 
     Commits stay in order: an evaluation starts once the one before is done (Prefect's
-    ``wait_for``). This process runs at most one epoch ahead of the committed ones, and a
-    failed evaluation stops it at the next epoch's end."""
+    ``wait_for``). At most two evaluations are pending (one running, one queued) when this
+    process starts an epoch, and a failed evaluation stops it at the next epoch's end."""
     evaluations: list[PrefectConcurrentFuture[EpochRecord]] = []
     for epoch in range(handle.next_epoch, config.epochs + 1):
         generate_curriculum_task(handle, epoch)
