@@ -16,7 +16,6 @@ import os
 import random
 import signal
 import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -28,26 +27,10 @@ from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
 from schemas.results import without_timings
 from tests.agent_state import BACKENDS, same_weights
-from tests.cli import invoke_cli, prefect_server_env
+from tests.cli import invoke_cli, start_cli
 
 ARGS = ["--preset", "smoke", "--seed", "5", "--epochs", "2", "--no-register"]
 ARGS += ["--set", "ga.consumption=generation", "--set", "ga.curriculum_size=20"]  # GA breeds
-
-
-def _start(args: list[str], cwd: Path, own_server: bool = False) -> subprocess.Popen[str]:
-    """``gcurriculum ARGS`` in its own process group: on the session's Prefect server, or
-    (``own_server``) on an ephemeral one it starts itself, as on a machine without a server."""
-    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}"}
-    env.update({} if own_server else prefect_server_env())
-    return subprocess.Popen(
-        [sys.executable, "-m", "gcurriculum", *args],
-        cwd=cwd,
-        env=env,
-        stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL,
-        text=True,
-        start_new_session=True,
-    )
 
 
 def _killpg(pid: int) -> None:
@@ -85,7 +68,7 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     # a server of its own (sbx), or in this process (sb3)
     straight = ["train", *args, "--run-dir", "reference"]
     if backend == "sbx":
-        assert _start(straight, tmp_path, own_server=True).wait(timeout=600) == 0
+        assert start_cli(*straight, cwd=tmp_path, own_server=True).wait(timeout=600) == 0
     else:
         trained = invoke_cli(*straight, cwd=tmp_path, tracking=tmp_path / "mlflow.db")
         assert trained.returncode == 0, trained.stderr
@@ -107,10 +90,10 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     killed = 0
     for pattern, delay in kills:
         stretch_end = "epoch 1/2 · test failure rate" if delay else ""
-        killed += _kill_when(_start(command, tmp_path), pattern, delay, stretch_end)
+        killed += _kill_when(start_cli(*command, cwd=tmp_path), pattern, delay, stretch_end)
         command = ["resume", "run", "--no-register"]
     assert killed == len(kills)
-    assert _start(command, tmp_path).wait(timeout=600) == 0
+    assert start_cli(*command, cwd=tmp_path).wait(timeout=600) == 0
 
     ref, run = RunStore(tmp_path / "reference"), RunStore(tmp_path / "run")
     ref_manifest, run_manifest = ref.read_manifest(), run.read_manifest()

@@ -26,7 +26,7 @@ from schemas import metrics as M
 from schemas.presets import build_config
 from schemas.results import RunManifest, without_timings
 from tests.agent_state import same_weights
-from tests.cli import invoke_cli, prefect_server_env
+from tests.cli import invoke_cli, start_cli
 
 SET = ["ga.consumption=generation", "ga.curriculum_size=20"]  # the GA breeds
 OVERRIDES = {"epochs": 3, "ga.consumption": "generation", "ga.curriculum_size": 20}
@@ -106,20 +106,9 @@ def test_a_killed_run_takes_its_evaluating_worker_with_it(reference: Path, tmp_p
     run on one process. (``python -m gcurriculum`` runs gcurriculum/__main__.py, which calls
     ``main()`` with no ``if __name__ == "__main__":`` guard: a worker spawned as Python's
     spawn does by default would run it again, training a second run inside the worker.)"""
-    env = {**os.environ, **prefect_server_env(), "GCURRICULUM_CORES": "2"}
-    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    command = [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--seed", "0"]
-    command += ["--epochs", "3", "--no-register", "--run-dir", "run"]
-    command += [arg for item in SET for arg in ("--set", item)]
-    process = subprocess.Popen(
-        command,
-        cwd=tmp_path,
-        env=env,
-        stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL,
-        text=True,
-        start_new_session=True,
-    )
+    command = ["train", "--preset", "smoke", "--seed", "0", "--epochs", "3", "--no-register"]
+    command += ["--run-dir", "run", *(arg for item in SET for arg in ("--set", item))]
+    process = start_cli(*command, cwd=tmp_path, env={"GCURRICULUM_CORES": "2"})
     assert process.stderr is not None
     lines = []
     for line in process.stderr:
