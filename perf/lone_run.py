@@ -11,7 +11,9 @@ each phase summed over the epochs (search, training, evaluation, as the records 
 epochs' wall seconds (`EpochRecord.wall_seconds`), the time outside the epochs (start, final
 test, registration), and the ratio two / one; then whether every epoch's record and the final
 test are identical between the variants (timings aside). The issue's target: ratio <= 0.65 on
-2 cores.
+2 cores. Before each run, and after the last, it measures how much the second CPU adds at that
+moment (`two_cpu_speedup`): on this project's virtual machines the two CPUs sometimes behave
+like one physical core's two threads, and no split can then reach 0.65.
 
 Run it on a machine with nothing else running: a run that finds the second core claimed by
 another process falls back to one process by itself, but ``--cores 2`` is asked explicitly
@@ -67,6 +69,38 @@ def _train(directory: Path, cores: int, args: argparse.Namespace) -> dict[str, A
     return {"cores": cores, "wall": wall, **phases, "manifest": manifest}
 
 
+SPIN = """
+import os, sys, time
+os.sched_setaffinity(0, {int(sys.argv[1])})
+start = time.perf_counter()
+x = 0
+for i in range(12_000_000):
+    x += i * i
+print(time.perf_counter() - start)
+"""
+
+
+def _spins(cpus: list[int]) -> list[float]:
+    """The seconds the same pure-Python loop took on each of ``cpus``, all started at once."""
+    spins = [
+        subprocess.Popen([sys.executable, "-c", SPIN, str(cpu)], stdout=subprocess.PIPE, text=True)
+        for cpu in cpus
+    ]
+    return [float(spin.communicate()[0]) for spin in spins]
+
+
+def two_cpu_speedup() -> dict[str, Any]:
+    """How much the machine's second CPU adds at this moment: the same loop on each of the
+    first two CPUs alone, then on both at once; the speedup is the time of the two alone
+    (one after the other) over the time of the two together. 2.0 for two independent cores;
+    less where the two share a physical core or the host is busy (seen here: 1.1-2.0 within
+    minutes). A perfectly split run cannot beat a ratio of 1 / speedup."""
+    cpus = machine_cpus()[:2]
+    alone = [_spins([cpu])[0] for cpu in cpus]
+    together = _spins(cpus)
+    return {"alone": alone, "together": together, "speedup": sum(alone) / max(together)}
+
+
 def _row(label: str, runs: list[dict[str, Any]]) -> str:
     keys = ("wall", "search", "training", "evaluation", "epochs_wall", "outside_epochs")
     return (
@@ -89,11 +123,18 @@ def main() -> None:
     if claimed:
         print(f"warning: {claimed} CPU(s) claimed by other gcurriculum processes", flush=True)
     runs: dict[int, list[dict[str, Any]]] = {1: [], 2: []}
+    speedups: list[dict[str, Any]] = []
     for repeat in range(args.repeats):
         for cores in (1, 2):
+            speedups.append(two_cpu_speedup())
             run = _train(args.dir / f"cores{cores}-{repeat}", cores, args)
             runs[cores].append(run)
-            print(f"repeat {repeat + 1}, {cores} process(es): {run['wall']:.0f} s", flush=True)
+            print(
+                f"repeat {repeat + 1}, {cores} process(es): {run['wall']:.0f} s "
+                f"(two-CPU speedup before it: {speedups[-1]['speedup']:.2f})",
+                flush=True,
+            )
+    speedups.append(two_cpu_speedup())
     reference = runs[1][0]["manifest"]
     identical = all(
         without_timings(r["manifest"]["epochs"]) == without_timings(reference["epochs"])
@@ -112,6 +153,12 @@ def main() -> None:
     print(_row("1", runs[1]))
     print(_row("2", runs[2]))
     print(f"\nratio two / one: {ratio:.2f}; records identical: {identical}")
+    measured = [s["speedup"] for s in speedups]
+    print(
+        f"two-CPU speedup of a plain loop, before each run and after the last: "
+        f"{min(measured):.2f}-{max(measured):.2f} (median {statistics.median(measured):.2f}; "
+        f"a perfectly split run's ratio at that speedup: {1 / statistics.median(measured):.2f})"
+    )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         record = {
@@ -123,6 +170,7 @@ def main() -> None:
             "seed": args.seed,
             "ratio": ratio,
             "identical": identical,
+            "two_cpu_speedups": speedups,
             "runs": [
                 {k: v for k, v in r.items() if k != "manifest"}
                 | {

@@ -9,7 +9,9 @@ interleaved, so machine drift hits all of them alike; the table shows the median
 
 Cases: LunarLander SAC at [64, 64] (the demo's hyper-parameters) and [400, 300] (the paper's),
 Hopper TD3 at [400, 300] (the paper's); each on SB3, on SBX with one update per step, and on
-SBX with ``--fused`` updates fused every ``--fused`` steps (the same update-to-data ratio).
+SBX with ``--fused`` updates fused every ``--fused`` steps (the same update-to-data ratio), and
+SBX not pinned to a CPU (``GCURRICULUM_PIN_CPU=0``: XLA's threads on every core, what a
+training with the machine to itself could take).
 For LunarLander [64, 64] two more rows take one of this project's changes back out of the
 fused SBX case: not pinned to a CPU (``GCURRICULUM_PIN_CPU=0``), and SBX's own SAC class
 (its exploration action as two dispatches and a key split, not `gc_lib.rl.sbx_agents`'), and
@@ -30,6 +32,7 @@ update's GFLOP/s and its share of that ceiling; the CPU is in the header.
 
     python perf/training_throughput.py                 # every case, 2 repeats
     python perf/training_throughput.py --cases lunar-64 --repeats 3
+    python perf/training_throughput.py --cases lunar-400 --variants sbx,sbx-unpinned
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ CASES: dict[str, dict[str, Any]] = {
 
 @dataclass(frozen=True)
 class Variant:
+    key: str  # what --variants names it by
     label: str
     backend: str
     fused: int  # train_freq = gradient_steps
@@ -238,6 +242,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--fused", type=int, default=8, help="fused updates every N steps")
     parser.add_argument("--steps", type=int, default=0, help="timed steps (0: per case)")
+    parser.add_argument(
+        "--variants",
+        default="",
+        help="comma-separated variant keys (default: all): sb3, sbx, sbx-unpinned, fused, "
+        "fused-unpinned, stock, crossq",
+    )
     parser.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -246,13 +256,22 @@ def main() -> None:
         return
     fused = f"SBX, {args.fused} fused"
     variants = [
-        Variant("SB3", "sb3", 1),
-        Variant("SBX", "sbx", 1),
-        Variant(fused, "sbx", args.fused),
-        Variant(f"{fused}, unpinned", "sbx", args.fused, pinned=False, only="lunar-64"),
-        Variant(f"{fused}, SBX's SAC", "sbx", args.fused, stock_sbx=True, only="lunar-64"),
-        Variant("SBX CrossQ [256, 256]", "sbx", 1, crossq=True, only="lunar-64"),
+        Variant("sb3", "SB3", "sb3", 1),
+        Variant("sbx", "SBX", "sbx", 1),
+        Variant("sbx-unpinned", "SBX, unpinned (XLA on every core)", "sbx", 1, pinned=False),
+        Variant("fused", fused, "sbx", args.fused),
+        Variant(
+            "fused-unpinned", f"{fused}, unpinned", "sbx", args.fused, pinned=False, only="lunar-64"
+        ),
+        Variant("stock", f"{fused}, SBX's SAC", "sbx", args.fused, stock_sbx=True, only="lunar-64"),
+        Variant("crossq", "SBX CrossQ [256, 256]", "sbx", 1, crossq=True, only="lunar-64"),
     ]
+    if args.variants:
+        chosen = args.variants.split(",")
+        unknown = sorted(set(chosen) - {v.key for v in variants})
+        if unknown:
+            parser.error(f"--variants: unknown {', '.join(unknown)}")
+        variants = [v for v in variants if v.key in chosen]
     cases = args.cases.split(",")
     results: dict[tuple[str, str], list[dict[str, float]]] = {}
     for repeat in range(args.repeats):

@@ -16,7 +16,7 @@ from typing import Any
 
 from gc_lib.rl.policies import Policy
 from gc_lib.rl.replay import RenderError, replay_genome
-from gc_lib.rl.rollout import EpisodeResult
+from schemas import Genome
 from tasks import tracking
 
 
@@ -24,24 +24,25 @@ def render_failures(
     run_id: str,
     epoch: int,
     policy: Policy,
-    failures: Sequence[tuple[int, EpisodeResult]],
+    failures: Sequence[tuple[int, Genome]],
     env_options: dict[str, Any],
     logger: logging.Logger | logging.LoggerAdapter,
 ) -> int:
-    """Replay each ``(test index, result)`` to a GIF and log those that rendered; their count."""
+    """Replay each ``(test index, scenario)`` to a GIF named after the index and the episode's
+    outcome (``test_0012_crashed.gif``) and log those that rendered; their count."""
     with tempfile.TemporaryDirectory() as tmp:
         gifs = []
-        for index, result in failures:
-            gif = Path(tmp) / f"test_{index:04d}_{result.outcome}.gif"
+        for index, genome in failures:
+            drawn = Path(tmp) / f"test_{index:04d}.gif"
             try:
-                replay_genome(result.genome, policy, render_to=gif, env_options=env_options)
+                replay = replay_genome(genome, policy, render_to=drawn, env_options=env_options)
             except RenderError as error:  # this machine or environment renders nothing
                 logger.warning("no renders for epoch %d: %s", epoch, error)
                 break
             except Exception as error:  # a display error in one scenario: report, go on
                 logger.warning("could not render test scenario %d: %s", index, error)
                 continue
-            gifs.append(gif)
+            gifs.append(drawn.rename(drawn.with_name(f"test_{index:04d}_{replay.outcome}.gif")))
         if gifs:
             tracking.log_renders(run_id, epoch, gifs)
         return len(gifs)

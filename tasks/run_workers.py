@@ -11,7 +11,9 @@ Two guarantees on top of `prefect.task_runners.ProcessPoolTaskRunner`:
 - **Warm at once**: the workers start, and import the pipeline, when the runner is entered, so
   the first evaluation does not wait for an interpreter to load JAX, torch and MLflow. They
   start without the caller's ``__main__`` (a script calling the flow needs no
-  ``if __name__ == "__main__":`` guard), on a CPU other than the caller's.
+  ``if __name__ == "__main__":`` guard), on a CPU other than the caller's
+  (`gc_lib.system.worker_start`, a module light enough that the worker moves before it loads
+  anything heavy).
 - **Gone with the run**: a worker dies with the process that started it (Linux
   ``PR_SET_PDEATHSIG``), and a run that ends by an error, Ctrl-C or SIGTERM kills its workers
   before it records the end. An evaluation left running after its run was killed could
@@ -21,8 +23,6 @@ Two guarantees on top of `prefect.task_runners.ProcessPoolTaskRunner`:
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import logging
 import os
 import signal
 import sys
@@ -34,29 +34,10 @@ from prefect import task
 from prefect.cache_policies import NO_CACHE
 from prefect.task_runners import ProcessPoolTaskRunner
 
-from gc_lib.system.threads import machine_cpus, single_core
+from gc_lib.system.worker_start import start_worker_process
 
-_PR_SET_PDEATHSIG = 1
-
-
-def _start_worker(parent: int) -> None:
-    """A worker's first act: die with ``parent``, then load what the tasks need."""
-    with contextlib.suppress(OSError, AttributeError):  # not Linux: the run kills them itself
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() != parent:  # the parent died before the signal was asked for
-        os._exit(1)
-    # off the parent's CPU (a spawned process inherits its pin) before the imports below: they
-    # take seconds of CPU the parent's search and training would otherwise lose
-    others = set(machine_cpus()) - set(os.sched_getaffinity(parent))
-    if others:
-        os.sched_setaffinity(0, others)
-    single_core()
-    # Ctrl-C reaches the whole process group: the run answers it (and kills its workers), a
-    # worker would only print a traceback of its own
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # the run's quiet defaults (flows.quiet) came with its environment; its logging filters not
-    logging.getLogger("EventsWorker").setLevel(logging.ERROR)
-    import tasks.finish  # noqa: F401  (JAX, torch, MLflow, the tasks: loaded while idle)
+PRELOAD = "tasks.finish"
+"""What a worker imports while idle: every task a run hands it (JAX, torch, MLflow with them)."""
 
 
 def _ready() -> int:
@@ -95,7 +76,11 @@ class RunWorkers(ProcessPoolTaskRunner):
     def __init__(self, workers: int) -> None:
         if workers < 1:
             raise ValueError(f"workers: at least 1, got {workers}")
-        super().__init__(max_workers=workers, initializer=_start_worker, initargs=(os.getpid(),))
+        super().__init__(
+            max_workers=workers,
+            initializer=start_worker_process,
+            initargs=(os.getpid(), PRELOAD),
+        )
 
     def duplicate(self) -> RunWorkers:
         return type(self)(self._max_workers)

@@ -1,5 +1,5 @@
 """The Prefect tasks of a training run: prepare, then per epoch generate-curriculum -> train ->
-evaluate (which commits the epoch); the run's end is `tasks.finish`.
+evaluate (which commits the epoch) -> render its failures; the run's end is `tasks.finish`.
 
 Every task takes a `RunHandle` (a path and a run id) and reads what it needs from the run
 directory, so a retried task starts from the last state on disk, never from memory.
@@ -8,11 +8,14 @@ directory, so a retried task starts from the last state on disk, never from memo
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from prefect import get_run_logger, task
 from prefect.cache_policies import NO_CACHE
 
+from gc_lib.benchmarks import make_env
 from gc_lib.benchmarks.options import env_kwargs
 from gc_lib.methods.registry import check, get_method
 from gc_lib.results.curriculum_retest import replays_curricula, retest_of
@@ -21,14 +24,14 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from gc_lib.rl.evaluation import play, summarize
 from gc_lib.rl.interface import CurriculumRequest, IterationReport, TrainingRequest
-from gc_lib.rl.policies import SB3Policy
-from gc_lib.rl.rollout import RolloutPool
+from gc_lib.rl.policies import SB3Policy, act
+from gc_lib.rl.rollout import EpisodeResult, RolloutPool
 from gc_lib.rl.scenarios import held_out_scenarios
 from gc_lib.rl.training import check_memory, warm_start_checkpoint
 from gc_lib.system.code_version import code_version
 from gc_lib.system.host import host_description
 from gc_lib.system.threads import single_core
-from schemas import Curriculum
+from schemas import Curriculum, Genome
 from schemas.config import RunConfig
 from schemas.naming import experiment_name
 from schemas.results import (
@@ -245,13 +248,81 @@ def train_task(handle: RunHandle, epoch: int) -> TrainStats:
     return stats
 
 
+def evaluation_sets(
+    config: RunConfig, store: RunStore, epoch: int
+) -> list[tuple[int, list[Genome]]]:
+    """What epoch ``epoch``'s evaluation plays, in order, as (the epoch whose policy plays,
+    scenarios): the test set, the validation set, and for a method that replays its
+    curriculum, the curriculum by the policy before training and by the one after."""
+    sets = [(epoch, store.read_test_set()), (epoch, store.read_validation_set())]
+    curriculum = store.read_curriculum(epoch) if replays_curricula(config.method) else None
+    if curriculum is not None and curriculum.scenarios:  # replayed before and after training
+        sets += [(epoch - 1, curriculum.scenarios), (epoch, curriculum.scenarios)]
+    return sets
+
+
+def evaluation_rows(handle: RunHandle, epoch: int) -> int:
+    """How many episodes epoch ``epoch``'s evaluation plays (its sets end to end)."""
+    store, config = run_context(handle)
+    return sum(len(scenarios) for _, scenarios in evaluation_sets(config, store, epoch))
+
+
+@dataclass(frozen=True)
+class EvaluationPart:
+    """Episodes ``start`` to ``stop`` of an epoch's evaluation (its sets end to end), one list
+    per set (empty where the set lies outside), and the seconds they took to play."""
+
+    results: list[list[EpisodeResult]]
+    seconds: float
+
+    @staticmethod
+    def joined(parts: list[EvaluationPart]) -> EvaluationPart:
+        """Consecutive parts as one."""
+        sets = zip(*(part.results for part in parts), strict=True)
+        return EvaluationPart(
+            [[r for piece in pieces for r in piece] for pieces in sets],
+            sum(part.seconds for part in parts),
+        )
+
+
+@task(name="evaluation-part", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
+def evaluation_part_task(
+    handle: RunHandle, epoch: int, start: int = 0, stop: int | None = None
+) -> EvaluationPart:
+    """Episodes ``start`` to ``stop`` (None: to the end) of epoch ``epoch``'s evaluation,
+    played (writes nothing): a lone run splits its last epoch's evaluation over its processes.
+    A scenario plays the same in any part (`gc_lib.rl.policies.act`), so the parts joined in
+    order are the whole evaluation's results."""
+    began = time.perf_counter()
+    store, config = run_context(handle)
+    sets = evaluation_sets(config, store, epoch)
+    policies = {e: epoch_policy(config, store, e) for e in dict.fromkeys(e for e, _ in sets)}
+    jobs, offset = [], 0
+    for e, scenarios in sets:
+        low = max(start - offset, 0)
+        high = len(scenarios) if stop is None else max(min(stop - offset, len(scenarios)), 0)
+        jobs.append((policies[e], scenarios[low:high]))
+        offset += len(scenarios)
+    results = play(config.benchmark, jobs, env_kwargs(config), config.rollout_envs)
+    return EvaluationPart(results, time.perf_counter() - began)
+
+
 @task(name="evaluate-epoch", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
-def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
+def evaluate_task(
+    handle: RunHandle, epoch: int, played: list[EvaluationPart] | None = None
+) -> EpochRecord:
     """Test- and validation-set evaluation of the epoch's policy; commits the epoch, then logs
     it to MLflow (exactly once, see `tracking.log_epochs_once`). Idempotent under its own
     retry: an attempt that failed after committing the epoch (MLflow or its database away while
-    it logged) is followed by one that finds the epoch committed and only logs it (its renders,
-    if any, are not made again)."""
+    it logged) is followed by one that finds the epoch committed and only logs it. The epoch's
+    failure GIFs are `render_task`'s, after it.
+
+    Args:
+        handle: the run.
+        epoch: the epoch (the next after the last committed).
+        played: the whole evaluation played already, in consecutive parts
+            (`evaluation_part_task`; its seconds are theirs, added); None: played here.
+    """
     logger = get_run_logger()
     store, config = run_context(handle)
     committed = {e.epoch: e for e in store.read_manifest().epochs}.get(epoch)
@@ -262,15 +333,9 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
         tracking.log_epochs_once(handle.mlflow_run_id, [committed], store)
         return committed
     start = time.perf_counter()
-    policy = epoch_policy(config, store, epoch)
-    jobs = [(policy, store.read_test_set()), (policy, store.read_validation_set())]
-    curriculum = store.read_curriculum(epoch) if replays_curricula(config.method) else None
-    if curriculum is not None and curriculum.scenarios:  # replayed before and after training
-        frozen = epoch_policy(config, store, epoch - 1)
-        jobs += [(frozen, curriculum.scenarios), (policy, curriculum.scenarios)]
-    results, validation_results, *replays = play(
-        config.benchmark, jobs, env_kwargs(config), config.rollout_envs
-    )
+    whole = EvaluationPart.joined(played or [evaluation_part_task.fn(handle, epoch)])
+    results, validation_results, *replays = whole.results
+    curriculum = store.read_curriculum(epoch) if replays else None
     retest = None
     if curriculum is not None and replays:
         retest = retest_of(config, curriculum, store.read_train_stats(epoch), *replays)
@@ -280,13 +345,9 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     validation = summarize(validation_results) if validation_results else None
     evaluation = summarize(results)
     store.write_test_failures(epoch, [i for i, r in enumerate(results) if r.failed])
-    record = store.commit_evaluation(
-        epoch, evaluation, validation, time.perf_counter() - start, retest
-    )
+    seconds = time.perf_counter() - start + (whole.seconds if played else 0.0)
+    record = store.commit_evaluation(epoch, evaluation, validation, seconds, retest)
     tracking.log_epochs_once(handle.mlflow_run_id, [record], store)
-    if config.render_failures and epoch % config.render_every == 0:
-        failures = [(i, r) for i, r in enumerate(results) if r.failed][: config.render_failures]
-        render_failures(handle.mlflow_run_id, epoch, policy, failures, env_kwargs(config), logger)
     logger.info(
         "epoch %d/%d · test failure rate %.1f%% ± %.1f%% · reward %.1f ± %.1f · %s%s%s",
         epoch,
@@ -304,10 +365,59 @@ def evaluate_task(handle: RunHandle, epoch: int) -> EpochRecord:
     return record
 
 
+@task(name="render-failures", retries=1, retry_delay_seconds=2, cache_policy=NO_CACHE)
+def render_task(handle: RunHandle, epoch: int) -> int:
+    """GIFs of the first ``render_failures`` test scenarios a committed epoch's policy failed
+    (on every ``render_every``-th epoch), logged to MLflow; how many. A task of its own, after
+    the evaluation: a lone run's main process draws them while its worker evaluates the next
+    epoch."""
+    store, config = run_context(handle)
+    if not config.render_failures or epoch % config.render_every:
+        return 0
+    failed = store.read_test_failures(epoch)[: config.render_failures]
+    if not failed:
+        return 0
+    test_set = store.read_test_set()
+    return render_failures(
+        handle.mlflow_run_id,
+        epoch,
+        epoch_policy(config, store, epoch),
+        [(index, test_set[index]) for index in failed],
+        env_kwargs(config),
+        get_run_logger(),
+    )
+
+
+@task(name="warm-up-worker", cache_policy=NO_CACHE)
+def warm_up_task(handle: RunHandle) -> None:
+    """A worker's first work for a run: its last committed policy (a new run's epoch-0 agent)
+    acts on the first test scenario's first observation, so that the worker's first
+    evaluation finds the agent's code loaded and compiled and the benchmark's environment
+    module imported (the first agent a fresh process loads took seconds here, later ones a
+    tenth of a second). Best effort: a run whose warm-up fails loses nothing but the time."""
+    store, config = run_context(handle)
+    epoch = handle.next_epoch - 1
+    if not store.policy_path(epoch).is_file():
+        return
+    try:
+        policy = epoch_policy(config, store, epoch)
+        env = make_env(config.benchmark, **env_kwargs(config))
+        observation, _ = env.reset(options={"genome": store.read_test_set()[0]})
+        env.close()
+        act(policy, np.asarray(observation, dtype=np.float32)[None])
+    except Exception as error:  # the evaluation meets it again, and reports it
+        get_run_logger().warning("worker warm-up skipped: %s", error)
+
+
 __all__ = [
+    "EvaluationPart",
     "ResumeMismatch",
     "evaluate_task",
+    "evaluation_part_task",
+    "evaluation_rows",
     "generate_curriculum_task",
     "prepare_run",
+    "render_task",
     "train_task",
+    "warm_up_task",
 ]

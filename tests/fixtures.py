@@ -10,11 +10,19 @@ from pathlib import Path
 import pytest
 from prefect.testing.utilities import prefect_test_harness
 
+SLOT_WAIT = {"PREFECT_SERVER_DEPLOYMENTS_CONCURRENCY_SLOT_WAIT_SECONDS": "1"}
+"""The server retries a deployment run waiting for a concurrency slot each second (default:
+every 30 s, up to which the retrain deployment test's second run would idle after the first
+one ended)."""
+
 
 @pytest.fixture(scope="session")
 def prefect_server():
-    with prefect_test_harness(server_startup_timeout=180):
-        yield
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in SLOT_WAIT.items():
+            patch.setenv(name, value)
+        with prefect_test_harness(server_startup_timeout=180):
+            yield
 
 
 @pytest.fixture

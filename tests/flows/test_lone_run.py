@@ -9,6 +9,7 @@ searches and trains epoch N + 1, and the final test is split between the two
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import signal
 import subprocess
@@ -24,7 +25,8 @@ from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from schemas import metrics as M
 from schemas.presets import build_config
-from schemas.results import RunManifest, without_timings
+from schemas.results import RunHandle, RunManifest, without_timings
+from tasks.stages import EvaluationPart, evaluation_part_task, evaluation_rows
 from tests.agent_state import same_weights
 from tests.cli import invoke_cli, start_cli
 
@@ -80,6 +82,36 @@ def test_two_processes_give_the_records_of_one(reference: Path, mlflow_store: Pa
         steps = [m.step for m in client.get_metric_history(summary.mlflow_run_id, key)]
         assert sorted(steps) == [1, 2, 3], key
     assert client.get_run(summary.mlflow_run_id).info.status == "FINISHED"
+    # the failure GIFs, drawn by the main process while the worker evaluated, are the same
+    reference_client = MlflowClient(f"sqlite:///{reference.parent / 'mlflow.db'}")
+    renders = _renders(client, summary.mlflow_run_id)
+    assert renders == _renders(reference_client, RunStore(reference).read_manifest().mlflow_run_id)
+    assert [name.split("/")[1] for name in renders] == ["epoch_0001", "epoch_0002", "epoch_0003"]
+
+
+def test_an_evaluation_played_in_parts_is_the_whole_evaluation(reference: Path) -> None:
+    """Cut anywhere (inside a set, on a set's edge, none at all), the parts of an epoch's
+    evaluation joined are what one part of it all plays: the results of every set, in order."""
+    manifest = RunStore(reference).read_manifest()
+    handle = RunHandle(run_dir=str(reference), mlflow_run_id=manifest.mlflow_run_id, next_epoch=4)
+    rows = evaluation_rows(handle, 3)
+    config = manifest.config
+    assert rows == config.test_set_size + config.validation_set_size + 2 * 20  # + curriculum
+    whole = evaluation_part_task.fn(handle, 3)
+    assert [len(results) for results in whole.results] == [8, 4, 20, 20]
+    for cuts in ([0, 5, 13, rows], [0, 12, rows], [0, 31, 31, rows]):
+        parts = [evaluation_part_task.fn(handle, 3, a, b) for a, b in itertools.pairwise(cuts)]
+        assert EvaluationPart.joined(parts).results == whole.results, cuts
+    failed = [i for i, r in enumerate(whole.results[0]) if r.failed]
+    assert failed == RunStore(reference).read_test_failures(3)  # what the epoch committed
+
+
+def _renders(client: MlflowClient, run_id: str) -> list[str]:
+    return [
+        artifact.path
+        for epoch in (1, 2, 3)
+        for artifact in client.list_artifacts(run_id, f"renders/epoch_{epoch:04d}")
+    ]
 
 
 def _children(pid: int) -> list[int]:

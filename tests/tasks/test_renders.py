@@ -29,7 +29,7 @@ def test_one_failed_render_does_not_drop_the_others(mlflow_store: Path, engines_
     client = MlflowClient(tracking.tracking_uri())
     experiment = client.create_experiment("renders")
     run_id = client.create_run(experiment).info.run_id
-    failures = list(enumerate(results))
+    failures = [(index, result.genome) for index, result in enumerate(results)]
     logged = render_failures(
         run_id, 4, fails_first, failures, {"max_episode_steps": 60}, logging.getLogger("test")
     )
