@@ -82,7 +82,11 @@ SEARCH_PREFIX = "search/"
 
 SEARCH_SECONDS = _m("timing/search_seconds", "Seconds of the search.")
 TRAIN_SECONDS = _m("timing/train_seconds", "Seconds of training.")
-EVAL_SECONDS = _m("timing/eval_seconds", "Seconds of evaluation (test and validation sets).")
+EVAL_SECONDS = _m(
+    "timing/eval_seconds",
+    "Seconds of evaluation (test, validation and curriculum-retest episodes; a split one's "
+    "parts added up).",
+)
 EPOCH_SECONDS = _m("timing/epoch_seconds", "The three together.")
 WALL_SECONDS = _m(
     "timing/wall_seconds",

@@ -163,7 +163,11 @@ class EpochRecord(_Record):
     validation: EvaluationResult | None = Field(
         None, description="The epoch's policy on the validation set (None: no validation set)."
     )
-    eval_seconds: float = Field(ge=0)
+    eval_seconds: float = Field(
+        ge=0,
+        description="Seconds the evaluation took to play and commit; where a lone run split it "
+        "over its processes (the last epoch), the parts' seconds added up.",
+    )
     wall_seconds: float | None = Field(
         None,
         ge=0,
