@@ -93,8 +93,9 @@ def two_cpu_speedup() -> dict[str, Any]:
     """How much the machine's second CPU adds at this moment: the same loop on each of the
     first two CPUs alone, then on both at once; the speedup is the time of the two alone
     (one after the other) over the time of the two together. 2.0 for two independent cores;
-    less where the two share a physical core or the host is busy (seen here: 1.1-2.0 within
-    minutes). A perfectly split run cannot beat a ratio of 1 / speedup."""
+    less where the two share a physical core or the host is busy (seen here: 1.21-2.16 within
+    minutes; above 2 the CPUs' clocks moved during the probe). A perfectly split run cannot
+    beat a ratio of 1 / speedup."""
     cpus = machine_cpus()[:2]
     alone = [_spins([cpu])[0] for cpu in cpus]
     together = _spins(cpus)
