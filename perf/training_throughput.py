@@ -298,7 +298,8 @@ def main() -> None:
         "\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
     for case in cases:
-        sb3 = statistics.median(r["steps_per_second"] for r in results[(case, "SB3")])
+        sb3_rows = results.get((case, "SB3"))  # not run: --variants without sb3
+        sb3 = statistics.median(r["steps_per_second"] for r in sb3_rows) if sb3_rows else None
         for variant in variants:
             if (case, variant.label) not in results:
                 continue
@@ -316,7 +317,9 @@ def main() -> None:
                 roof = f"| {done:.1f} | {peak:.1f} | {done / peak:.2f} |"
             print(
                 f"| {case} | {variant.label} | {median:.0f} ({min(rates):.0f}–{max(rates):.0f}) "
-                f"| {median / sb3:.2f} | " + " | ".join(f"{p:.2f}" for p in parts) + f" {roof}"
+                f"| {'—' if sb3 is None else f'{median / sb3:.2f}'} | "
+                + " | ".join(f"{p:.2f}" for p in parts)
+                + f" {roof}"
             )
 
 
