@@ -10,9 +10,11 @@
    method, in a run of its own (seed: the number of versions registered so far).
 3. The gate (`schemas.promotion`): on fresh held-out scenarios of its own seed stream (the
    challenger's version number), the challenger must fail significantly less and keep the
-   reward margin; on the failure archive as it was before this run, it must not fail
-   significantly more. Then ``champion`` moves to it by compare-and-swap: if the champion
-   changed meanwhile (a hand ``promote``), the decision is ``stale`` and nothing moves.
+   reward margin; on the failure archive as it was before this run (less the two policies' own
+   test failures), it must be shown not worse than the champion by more than a margin (the
+   test only warns below ``archive_min_size`` scenarios). Then ``champion`` moves to it by
+   compare-and-swap: if the champion changed meanwhile (a hand ``promote``), the decision is
+   ``stale`` and nothing moves.
 4. The challenger run's failures join the archive (a new version).
 
 The decision is on the challenger's version (tags, with its lineage: ``parent``, git commit,
@@ -60,7 +62,8 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
         Path(request.runs_root) / slug(request.benchmark) / f"retrain-{request.method}-{stamp}"
     )
     champion_version, bootstrapped = champion_task(request)
-    power_task(request, champion_version)
+    archive = archive_store.load_archive(request.benchmark, request.archive_cap)
+    power_task(request, champion_version, archive)
     checkpoint = champion_checkpoint(request, champion_version, str(Path(run_dir) / "champion"))
     overrides = {**request.overrides, "epochs": request.epochs, "init_from": checkpoint}
     if "agent.backend" not in request.overrides:
@@ -73,7 +76,6 @@ def retrain(request: RetrainConfig, run_dir: str | None = None) -> RetrainResult
         seed=registry.version_count(name),
         overrides=overrides,
     )
-    archive = archive_store.load_archive(request.benchmark, request.archive_cap)
     summary = genetic_curriculum(config, run_dir, True)
     assert summary.model_uri is not None
     decision = gate_task(request, champion_version, summary.model_uri, archive)

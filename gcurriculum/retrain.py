@@ -54,8 +54,14 @@ def retrain(
         float, typer.Option(help="Held-out test: McNemar significance level (fails less).")
     ] = 0.05,
     archive_alpha: Annotated[
-        float, typer.Option(help="Failure archive: significance of a regression (fails more).")
+        float, typer.Option(help="Failure archive: significance of the not-worse test.")
     ] = 0.05,
+    archive_margin: Annotated[
+        float, typer.Option(help="Failure archive: how much worse is still not worse (0.05).")
+    ] = 0.05,
+    archive_min_size: Annotated[
+        int, typer.Option(help="Failure archive: fewer scenarios only warn, never veto.")
+    ] = 100,
     reward_margin: Annotated[
         float, typer.Option(help="Allowed reward loss, fraction of the champion's reward.")
     ] = 0.05,
@@ -81,6 +87,8 @@ def retrain(
             gate=GateConfig(
                 alpha=alpha,
                 archive_alpha=archive_alpha,
+                archive_margin=archive_margin,
+                archive_min_size=archive_min_size,
                 reward_margin=reward_margin,
                 test_size=gate_size,
                 detectable_drop=detectable_drop,

@@ -7,9 +7,13 @@ The gate is two tests, both of which the challenger must pass (`gc_lib.results.p
   validation or another gate), the challenger fails significantly less than the champion
   (exact one-sided McNemar, ``alpha``), and its mean reward is at most ``reward_margin`` ×
   |the champion's| below the champion's;
-- **no regression on the failure archive**: on the scenarios earlier runs failed, the challenger
-  does not fail significantly *more* than the champion (exact one-sided McNemar the other way,
-  ``archive_alpha``). The archive is hard by construction, so it can veto but never promote.
+- **not worse on the failure archive**: on the scenarios earlier runs failed, the challenger is
+  shown to fail at most ``archive_margin`` more of them than the champion (a non-inferiority
+  test of the paired difference, Tango's score test, ``archive_alpha``). The scenarios the
+  champion's own policy failed in its run's test are left out (the champion fails every one of
+  them by construction, the challenger fewer by chance alone), as are the challenger's; with
+  fewer than ``archive_min_size`` scenarios left the test only warns. The archive is hard by
+  construction, so it can veto but never promote.
 """
 
 from __future__ import annotations
@@ -41,8 +45,21 @@ class GateConfig(_Model):
         0.05,
         gt=0,
         lt=1,
-        description="Failure archive: significance level of the one-sided exact McNemar test "
-        "that the challenger fails more (a regression vetoes the promotion).",
+        description="Failure archive: significance level of the non-inferiority test; the "
+        "challenger must be shown not worse than the champion by more than archive_margin.",
+    )
+    archive_margin: float = Field(
+        0.05,
+        gt=0,
+        lt=1,
+        description="Failure archive: the most the challenger's failure rate on the archive may "
+        "exceed the champion's (0.05: five percentage points).",
+    )
+    archive_min_size: int = Field(
+        100,
+        ge=1,
+        description="Failure archive: with fewer scenarios (after leaving out the two policies' "
+        "own test failures) the archive test only warns, it cannot veto.",
     )
     reward_margin: float = Field(
         0.05,
@@ -94,6 +111,11 @@ class GateTest(_Model):
     alpha: float
     passed: bool
     reason: str
+    binding: bool = Field(
+        True,
+        description="False: too few scenarios (archive_min_size) for the test to veto; it "
+        "passed, and its reason says whether it would have.",
+    )
 
 
 class PowerStatement(_Model):
@@ -109,6 +131,17 @@ class PowerStatement(_Model):
         description="The smallest drop in failure rate detected with `power` (None: none can "
         "be, e.g. a champion that never fails)."
     )
+    archive_scenarios: int | None = Field(
+        None, ge=0, description="Archive scenarios the gate will play (None: not stated)."
+    )
+    archive_power: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="Probability that the archive test finds a challenger exactly as good as "
+        "the champion not worse, at least (the two failing independently, at the failure rate "
+        "that makes it smallest); None: no binding archive test.",
+    )
     assumption: str = (
         "exact one-sided McNemar; the two policies' failures independent given their rates "
         "(policies that fail on the same scenarios, the usual case, give fewer discordant "
@@ -117,15 +150,28 @@ class PowerStatement(_Model):
 
     def sentence(self) -> str:
         if self.detectable_drop is None:
-            return (
+            held_out = (
                 f"the gate's {self.scenarios} held-out scenarios can detect no drop in failure "
                 f"rate (champion's: {_pct(self.champion_failure_rate)})"
             )
+        else:
+            held_out = (
+                f"with {self.scenarios} held-out scenarios the gate detects a drop of "
+                f"{100 * self.detectable_drop:.1f} percentage points or more from the "
+                f"champion's {_pct(self.champion_failure_rate)} with {100 * self.power:.0f} % "
+                f"power (α = {self.alpha})"
+            )
+        if self.archive_scenarios is None:
+            return held_out
+        if self.archive_power is None:
+            return (
+                f"{held_out}; the archive's {self.archive_scenarios} scenarios are too few to "
+                "veto (it can only warn)"
+            )
         return (
-            f"with {self.scenarios} held-out scenarios the gate detects a drop of "
-            f"{100 * self.detectable_drop:.1f} percentage points or more from the champion's "
-            f"{_pct(self.champion_failure_rate)} with {100 * self.power:.0f} % power "
-            f"(α = {self.alpha})"
+            f"{held_out}; on the archive's {self.archive_scenarios} scenarios a challenger as "
+            f"good as the champion is found not worse with at least "
+            f"{100 * self.archive_power:.0f} % power"
         )
 
 
@@ -145,7 +191,15 @@ class GateDecision(_Model):
     champion: str = Field(description="models:/ URI of the champion the gate faced.")
     challenger: str = Field(description="models:/ URI of the challenger.")
     test: GateTest
-    archive: GateTest | None = Field(description="None: the archive was empty.")
+    archive: GateTest | None = Field(
+        description="None: the archive held no scenario but the two policies' own."
+    )
+    archive_left_out: int = Field(
+        0,
+        ge=0,
+        description="Archive scenarios not played: the test failures of the champion's and "
+        "the challenger's own policies.",
+    )
     reward_ok: bool
     stream: int = Field(ge=0, description="The held-out test's seed stream (the gate number).")
     archive_version: int = Field(ge=0, description="The archive version the gate played.")
@@ -195,8 +249,11 @@ class GateDecision(_Model):
             f"Mean reward on the held-out test: champion {p.champion_reward:.2f}, challenger "
             f"{p.challenger_reward:.2f} (margin {100 * self.gate.reward_margin:.0f} %: "
             f"{'kept' if self.reward_ok else 'exceeded'}). Held-out seed stream {self.stream}; "
-            f"failure archive version {self.archive_version}. Before it trained: "
-            f"{self.power.sentence()}.",
+            f"failure archive version {self.archive_version}, margin "
+            f"{100 * self.gate.archive_margin:g} points, {self.archive_left_out} of its "
+            "scenarios left out (the two policies' own test failures)"
+            + ("" if self.archive is None or self.archive.binding else "; it could only warn")
+            + f". Before it trained: {self.power.sentence()}.",
         ]
         return "\n".join(lines) + "\n"
 

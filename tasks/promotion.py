@@ -13,6 +13,7 @@ from typing import Any
 
 from mlflow.entities import Metric
 
+from gc_lib.results.failure_archive import gate_scenarios as archive_scenarios
 from gc_lib.results.promotion import decide, paired_evaluation, power_statement
 from gc_lib.rl.agents import load_policy_file
 from gc_lib.rl.checkpoint_files import POLICY_FILE
@@ -41,8 +42,9 @@ def evaluate_gate(
     env_options: dict[str, Any] | None = None,
 ) -> GateDecision:
     """Both versions' deterministic policies on the gate's fresh held-out scenarios (stream
-    ``stream``, default: the challenger's version number) and on the archive, then the two
-    tests. ``env_options`` None: the environment the challenger was registered with."""
+    ``stream``, default: the challenger's version number) and on the archive less the two
+    policies' own test failures (`archive_scenarios`), then the two tests. ``env_options``
+    None: the environment the challenger was registered with."""
     benchmark = challenger.benchmark
     if champion.benchmark != benchmark:
         raise registry.RegistryError(
@@ -51,18 +53,19 @@ def evaluate_gate(
         )
     options = dict(challenger.env_options if env_options is None else env_options)
     stream = int(challenger.version) if stream is None else stream
-    power = power_statement(champion_failure_rate(champion), gate)
+    archived, left_out = archive_scenarios(
+        archive, [(v.run_dir, v.epoch) for v in (champion, challenger)]
+    )
+    power = power_statement(champion_failure_rate(champion), gate, len(archived))
     held_out = gate_scenarios(benchmark, stream, power.scenarios)
     with tempfile.TemporaryDirectory() as tmp:
         policies = [
             SB3Policy(load_policy_file(registry.policy_checkpoint(v, Path(tmp)) / POLICY_FILE))
             for v in (champion, challenger)
         ]
-    jobs = [
-        (policy, scenarios) for scenarios in (held_out, archive.scenarios) for policy in policies
-    ]
+    jobs = [(policy, scenarios) for scenarios in (held_out, archived) for policy in policies]
     played = play(benchmark, jobs, options)
-    archive_paired = paired_evaluation(played[2], played[3]) if archive.entries else None
+    archive_paired = paired_evaluation(played[2], played[3]) if archived else None
     return decide(
         paired_evaluation(played[0], played[1]),
         archive_paired,
@@ -72,6 +75,7 @@ def evaluate_gate(
         stream=stream,
         archive_version=archive.version,
         power=power,
+        archive_left_out=left_out,
     )
 
 
@@ -88,6 +92,7 @@ def record_decision(decision: GateDecision, challenger: registry.VersionInfo) ->
     }
     if decision.archive is not None:
         tags["gate_archive_p_value"] = f"{decision.archive.p_value:.6g}"
+        tags["gate_archive_binding"] = str(decision.archive.binding).lower()
     registry.tag_version(challenger.name, challenger.version, tags)
     mlflow_client = client()
     mlflow_client.set_tag(challenger.run_id, "gate_decision", decision.verdict)
@@ -117,6 +122,8 @@ def gate_metrics(decision: GateDecision) -> dict[str, float]:
     if decision.archive is not None:
         values[f"{M.GATE_PREFIX}archive_p_value"] = decision.archive.p_value
         values[f"{M.GATE_PREFIX}archive_scenarios"] = float(decision.archive.paired.scenarios)
+        values[f"{M.GATE_PREFIX}archive_margin"] = decision.gate.archive_margin
+    values[f"{M.GATE_PREFIX}archive_left_out"] = float(decision.archive_left_out)
     if decision.power.detectable_drop is not None:
         values[f"{M.GATE_PREFIX}detectable_drop"] = decision.power.detectable_drop
     return values

@@ -10,6 +10,7 @@ from prefect import get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 from prefect.cache_policies import NO_CACHE
 
+from gc_lib.results.failure_archive import gate_scenarios as archive_scenarios
 from gc_lib.results.promotion import power_statement
 from schemas.archive import FailureArchive
 from schemas.naming import artifact_key, registered_model_name
@@ -63,11 +64,15 @@ def champion_task(request: RetrainConfig) -> tuple[str, bool]:
 
 
 @task(name="gate-power", cache_policy=NO_CACHE)
-def power_task(request: RetrainConfig, champion_version: str) -> PowerStatement:
-    """What the gate will be able to detect, stated before the challenger trains."""
+def power_task(
+    request: RetrainConfig, champion_version: str, archive: FailureArchive
+) -> PowerStatement:
+    """What the gate will be able to detect, stated before the challenger trains: on the
+    held-out test, and on the archive less the champion's own test failures."""
     name = registered_model_name(request.benchmark, request.method)
     champion = registry.version_info(name, champion_version)
-    statement = power_statement(champion_failure_rate(champion), request.gate)
+    played, _ = archive_scenarios(archive, [(champion.run_dir, champion.epoch)])
+    statement = power_statement(champion_failure_rate(champion), request.gate, len(played))
     get_run_logger().info("before training: %s", statement.sentence())
     return statement
 

@@ -5,8 +5,15 @@ Both policies play the same scenarios. The scenarios where exactly one of them f
 discordant pairs: ``b`` the champion passes and the challenger fails, ``c`` the reverse. Under
 "neither is better" each discordant pair goes either way with probability 1/2, so the exact
 McNemar test of "the challenger fails less" is the one-sided binomial test of ``c`` out of
-``b + c`` (`fails_less_p`), and that of "the challenger fails more" the one of ``b``
-(`fails_more_p`).
+``b + c`` (`fails_less_p`).
+
+The archive test asks the other question, "is the challenger not worse?": a non-inferiority
+test of the difference ``Δ = P(only the challenger fails) − P(only the champion fails)`` against
+the margin ``δ`` (H0: ``Δ ≥ δ``). Its statistic is Tango's score statistic (Tango 1998, the usual
+test for paired proportions) `not_worse_p`: ``(b − c − nδ) / sqrt(n (2 π̃ + δ (1 − δ)))``, with
+``π̃`` the maximum-likelihood ``P(only the champion fails)`` under ``Δ = δ`` (`restricted_rate`,
+the positive root of a quadratic), and p = Φ(statistic). `not_worse_power` states before
+training how often it finds an equally good challenger not worse.
 
 What the held-out test can detect (`mcnemar_power`, `detectable_drop`, `gate_size`) is computed
 exactly for the one-sided test at ``alpha``, assuming the two policies fail independently
@@ -20,7 +27,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.stats import binom, binomtest
+from scipy.stats import binom, binomtest, norm
 
 from gc_lib.rl.rollout import EpisodeResult
 from schemas.promotion import (
@@ -77,16 +84,6 @@ def fails_less_p(paired: PairedEvaluation) -> float:
     return _one_sided(c, b + c)
 
 
-def fails_more_p(paired: PairedEvaluation) -> float:
-    """One-sided exact McNemar p-value of "the challenger fails more".
-
-    Args:
-        paired: the two policies' paired counts.
-    """
-    b, c = paired.only_challenger_fails, paired.only_champion_fails
-    return _one_sided(b, b + c)
-
-
 def held_out_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
     """The held-out test: passed if the challenger fails significantly less (`fails_less_p` below
     ``gate.alpha``).
@@ -113,30 +110,101 @@ def held_out_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
     )
 
 
+def _restricted(b: np.ndarray, c: np.ndarray, n: int, margin: float) -> np.ndarray:
+    # the positive root of 2n x² + (−(b + c) + (2n − b + c) δ) x − c δ (1 − δ) = 0
+    slope = -(b + c) + (2.0 * n - b + c) * margin
+    return (-slope + np.sqrt(slope * slope + 8.0 * n * c * margin * (1.0 - margin))) / (4.0 * n)
+
+
+def _score(b: np.ndarray, c: np.ndarray, n: int, margin: float) -> np.ndarray:
+    spread = np.sqrt(n * (2.0 * _restricted(b, c, n, margin) + margin * (1.0 - margin)))
+    return (b - c - n * margin) / spread
+
+
+def restricted_rate(b: int, c: int, n: int, margin: float) -> float:
+    """The maximum-likelihood probability that only the champion fails, under "only the
+    challenger fails" being exactly ``margin`` more likely (the null of `not_worse_p`).
+
+    Args:
+        b: scenarios only the challenger fails.
+        c: scenarios only the champion fails.
+        n: scenarios played.
+        margin: the non-inferiority margin ``δ`` (0 < δ < 1).
+    """
+    return float(_restricted(np.asarray(b), np.asarray(c), n, margin))
+
+
+def not_worse_p(paired: PairedEvaluation, margin: float) -> float:
+    """One-sided p-value of "the challenger fails at most ``margin`` more than the champion"
+    (Tango's score test of paired proportions; small: shown not worse).
+
+    Args:
+        paired: the two policies' paired counts.
+        margin: the non-inferiority margin ``δ`` on the failure rate (0 < δ < 1).
+    """
+    b, c = np.asarray(paired.only_challenger_fails), np.asarray(paired.only_champion_fails)
+    return float(norm.cdf(_score(b, c, paired.scenarios, margin)))
+
+
+def not_worse_power(scenarios: int, margin: float, alpha: float) -> float:
+    """The smallest probability, over the two policies' common failure rate, that
+    `not_worse_p` is below ``alpha`` for a challenger exactly as good as the champion, the two
+    failing independently (the rate 1/2 gives the most discordant pairs, hence the least
+    power; policies that fail on the same scenarios give fewer and more power). Exact: a sum
+    over the discordant pairs ``d ~ Binomial(n, 1/2)`` and the challenger's share of them
+    ``b ~ Binomial(d, 1/2)``.
+
+    Args:
+        scenarios: the archive scenarios played.
+        margin: the non-inferiority margin.
+        alpha: the test's level.
+    """
+    d = np.arange(scenarios + 1)
+    weights = binom.pmf(d, scenarios, 0.5)
+    total = 0.0
+    for discordant, weight in zip(d[weights > 1e-12], weights[weights > 1e-12], strict=True):
+        b = np.arange(discordant + 1)
+        shown = norm.cdf(_score(b, discordant - b, scenarios, margin)) < alpha
+        total += weight * float(np.sum(binom.pmf(b[shown], discordant, 0.5)))
+    return total
+
+
 def archive_test(paired: PairedEvaluation, gate: GateConfig) -> GateTest:
-    """The failure archive test: passed unless the challenger fails significantly more
-    (`fails_more_p` below ``gate.archive_alpha``).
+    """The failure archive test: passed if the challenger is shown not worse than the champion
+    by more than ``gate.archive_margin`` (`not_worse_p` below ``gate.archive_alpha``); with
+    fewer than ``gate.archive_min_size`` scenarios it cannot veto (``binding`` False) and its
+    reason says what it found.
 
     Args:
         paired: the two policies on the failure archive.
         gate: the gate's settings.
     """
-    p = fails_more_p(paired)
-    passed = p >= gate.archive_alpha
-    reason = (
-        f"does not fail significantly more on the failure archive (p = {p:.3g} ≥ α = "
-        f"{gate.archive_alpha})"
-        if passed
-        else f"fails more on the failure archive (McNemar p = {p:.3g} < α = "
-        f"{gate.archive_alpha}): a regression"
+    p = not_worse_p(paired, gate.archive_margin)
+    shown = p < gate.archive_alpha
+    margin = f"{100 * gate.archive_margin:g} points"
+    found = (
+        f"is not worse on the failure archive by more than {margin} (non-inferiority p = "
+        f"{p:.3g} < α = {gate.archive_alpha})"
+        if shown
+        else f"is not shown to be within {margin} of the champion on the failure archive "
+        f"(non-inferiority p = {p:.3g} ≥ α = {gate.archive_alpha})"
     )
+    binding = paired.scenarios >= gate.archive_min_size
+    if binding:
+        reason = found if shown else f"{found}: a regression"
+    else:
+        reason = (
+            f"{found}; only a warning: {paired.scenarios} archive scenarios, fewer than "
+            f"archive_min_size = {gate.archive_min_size}"
+        )
     return GateTest(
         name="failure archive",
         paired=paired,
         p_value=p,
         alpha=gate.archive_alpha,
-        passed=passed,
+        passed=shown or not binding,
         reason=reason,
+        binding=binding,
     )
 
 
@@ -150,6 +218,7 @@ def decide(
     stream: int,
     archive_version: int,
     power: PowerStatement,
+    archive_left_out: int = 0,
 ) -> GateDecision:
     """Promote only if the challenger passes both tests and keeps the reward margin.
 
@@ -162,6 +231,7 @@ def decide(
         stream: the held-out test's seed stream (the gate number).
         archive_version: the archive version played.
         power: what the held-out test could detect (`power_statement`).
+        archive_left_out: archive scenarios not played (the two policies' own test failures).
     """
     test = held_out_test(held_out, gate)
     regression = archive_test(archive, gate) if archive is not None else None
@@ -187,6 +257,7 @@ def decide(
         reward_ok=reward_ok,
         stream=stream,
         archive_version=archive_version,
+        archive_left_out=archive_left_out,
         power=power,
         gate=gate,
     )
@@ -266,13 +337,18 @@ def gate_size(champion_rate: float, drop: float, alpha: float, power: float, mos
     return low
 
 
-def power_statement(champion_rate: float | None, gate: GateConfig) -> PowerStatement:
+def power_statement(
+    champion_rate: float | None, gate: GateConfig, archive_scenarios: int | None = None
+) -> PowerStatement:
     """How many scenarios the gate plays and the drop it can detect, from the champion's
-    recorded failure rate (None: unknown, the gate plays ``test_size``).
+    recorded failure rate (None: unknown, the gate plays ``test_size``), and, given the
+    archive's size, the archive test's power (`not_worse_power`; None below
+    ``archive_min_size``, where it cannot veto).
 
     Args:
         champion_rate: the champion's recorded failure rate (None: unknown).
         gate: the gate's settings (with ``detectable_drop``, the gate is sized for it).
+        archive_scenarios: the archive scenarios the gate will play (None: not stated).
     """
     size = gate.test_size
     if gate.detectable_drop is not None and champion_rate is not None:
@@ -282,10 +358,15 @@ def power_statement(champion_rate: float | None, gate: GateConfig) -> PowerState
     drop = None
     if champion_rate is not None:
         drop = detectable_drop(size, champion_rate, gate.alpha, gate.power)
+    archive_power = None
+    if archive_scenarios is not None and archive_scenarios >= gate.archive_min_size:
+        archive_power = not_worse_power(archive_scenarios, gate.archive_margin, gate.archive_alpha)
     return PowerStatement(
         champion_failure_rate=champion_rate,
         scenarios=size,
         alpha=gate.alpha,
         power=gate.power,
         detectable_drop=drop,
+        archive_scenarios=archive_scenarios,
+        archive_power=archive_power,
     )

@@ -11,9 +11,11 @@ from mlflow import MlflowClient
 
 from flows.genetic_curriculum import genetic_curriculum
 from flows.retrain import retrain
+from gc_lib.results.failure_archive import run_failures
 from gc_lib.results.run_store import RunStore
 from gc_lib.rl.agents import load_agent
 from gc_lib.rl.scenarios import gate_scenarios
+from schemas.archive import FailureArchive
 from schemas.presets import build_config
 from schemas.promotion import GateConfig, RetrainConfig
 from tasks import archive_store, registry, tracking
@@ -120,6 +122,18 @@ def test_retrain_bootstraps_gates_grows_the_archive_and_keeps_lineage(mlflow_sto
     second = retrain(request)
     assert second.champion_before == f"models:/{name}/2" and not second.bootstrapped
     assert second.decision.archive is not None and second.decision.archive_version == 1
+    # archive version 1 is the first challenger's failures; now the champion, it fails its
+    # own epoch's test failures by construction: they are not played
+    first_failures = FailureArchive(benchmark="lunar-lander").add(
+        run_failures(RunStore(first.run_dir))
+    )
+    epoch = registry.version_info(name, "2").epoch
+    own = [e for e in first_failures.entries if e.kind == "test" and e.epoch == epoch]
+    assert own and second.decision.archive_left_out == len(own)
+    played = second.decision.archive.paired.scenarios
+    assert played == len(first_failures.entries) - len(own)
+    assert second.decision.power.archive_scenarios == played
+    assert not second.decision.archive.binding  # fewer than 100 scenarios: it only warns
     assert second.decision.stream == 3  # a stream of its own
     held_out = {g.seed for g in gate_scenarios("lunar-lander", 2, 40)}
     assert not held_out & {g.seed for g in gate_scenarios("lunar-lander", 3, 40)}
@@ -188,6 +202,8 @@ def _cli(*args: str, cwd: Path) -> Invocation:
         (["retrain", "--alpha", "0"], "error: alpha: Input should be greater than 0"),
         (["retrain", "--method", "magic"], "error: method: unknown method 'magic'"),
         (["retrain", "--archive-alpha", "2"], "error: archive_alpha: Input should be less than 1"),
+        (["retrain", "--archive-margin", "0"], "error: archive_margin: Input should be greater"),
+        (["retrain", "--archive-min-size", "0"], "error: archive_min_size: Input should be"),
         (["retrain"], "error: champion: gcurriculum-lunar-lander-gc has no champion and no"),
         (["rollback", "--reason", "x"], "error: champion: model 'gcurriculum-lunar-lander-gc' has"),
         (["promote", "3", "--reason", "x", "--benchmark", "pong"], "error: benchmark: unknown"),

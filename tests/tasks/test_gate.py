@@ -61,15 +61,20 @@ def test_the_gate_on_registered_policies(mlflow_store: Path) -> None:
     assert decision.test.paired.only_challenger_fails == 0 and decision.stream == 7
     assert decision.test.p_value == pytest.approx(0.5**20)
     # the fallen policy's failures as the archive: standing never regresses on them
+    # and the falling policy's own test failures, which the gate leaves out
+    found = gate_scenarios("hopper", 7, 8)
     archive = empty.add(
-        [
-            ArchiveEntry(scenario=g, source="x", epoch=0, kind="test")
-            for g in gate_scenarios("hopper", 7, 5)
+        [ArchiveEntry(scenario=g, source="x", epoch=0, kind="test") for g in found[:5]]
+        + [
+            ArchiveEntry(scenario=g, source=str(mlflow_store / "falls"), epoch=0, kind="test")
+            for g in found[5:]
         ]
     )
-    back = evaluate_gate(challenger, champion, GateConfig(test_size=20), archive, 7, options)
+    gate = GateConfig(test_size=20, archive_min_size=5)
+    back = evaluate_gate(challenger, champion, gate, archive, 7, options)
     assert back.verdict == "rejected" and back.test.p_value == 1.0
     assert back.archive is not None and not back.archive.passed  # falling: a regression
+    assert back.archive.paired.scenarios == 5 and back.archive_left_out == 3
     lander = registry.VersionInfo(name, "9", "r", "lunar-lander", 0, None)
     with pytest.raises(registry.RegistryError, match="was trained on lunar-lander"):
         evaluate_gate(lander, challenger, GateConfig(), empty)

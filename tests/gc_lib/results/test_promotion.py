@@ -1,25 +1,32 @@
-"""The promotion gate: exact McNemar both ways, the two tests and the reward margin, what a gate
-of a given size can detect (checked by simulation), and the gates' own scenario streams."""
+"""The promotion gate: exact McNemar, the archive's non-inferiority test (its null's maximum
+likelihood, its level and power checked by simulation), the two tests and the reward margin,
+what a gate of a given size can detect (checked by simulation), the archive scenarios a gate
+leaves out, and the gates' own scenario streams."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize_scalar
 from scipy.stats import binomtest
 
 from gc_lib.genome.seeding import GATE_SEED_BASE, TEST_SEED_BASE, VALIDATION_SEED_BASE
+from gc_lib.results.failure_archive import gate_scenarios as archive_gate_scenarios
 from gc_lib.results.promotion import (
     decide,
     detectable_drop,
     fails_less_p,
-    fails_more_p,
     gate_size,
     mcnemar_power,
+    not_worse_p,
+    not_worse_power,
     paired_evaluation,
     power_statement,
+    restricted_rate,
 )
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import gate_scenarios, held_out_scenarios
+from schemas.archive import ArchiveEntry, FailureArchive
 from schemas.promotion import GateConfig, PairedEvaluation
 
 
@@ -51,14 +58,57 @@ def _decide(held_out, archive, gate=None):
     )
 
 
-def test_mcnemar_both_ways_is_the_one_sided_binomial_test_of_the_discordant_pairs() -> None:
+def test_mcnemar_is_the_one_sided_binomial_test_of_the_discordant_pairs() -> None:
     assert fails_less_p(_paired(3, 12)) == pytest.approx(0.0176, abs=1e-4)
     assert fails_less_p(_paired(0, 6)) == pytest.approx(0.0156, abs=1e-4)
     assert fails_less_p(_paired(10, 10)) == pytest.approx(0.588, abs=1e-3)
     assert fails_less_p(_paired(0, 0)) == 1.0
-    assert fails_more_p(_paired(12, 3)) == pytest.approx(
+    assert fails_less_p(_paired(3, 12)) == pytest.approx(
         binomtest(12, 15, 0.5, alternative="greater").pvalue
     )
+
+
+@pytest.mark.parametrize(
+    ("b", "c", "n", "margin"),
+    [(7, 2, 50, 0.05), (0, 0, 100, 0.1), (30, 10, 400, 0.03), (3, 40, 200, 0.2), (0, 9, 60, 0.05)],
+)
+def test_the_null_rate_is_the_constrained_maximum_likelihood(b, c, n, margin) -> None:
+    """Under "only the challenger fails" = "only the champion fails" + margin, the closed form
+    maximises the multinomial likelihood (a numerical search agrees to 1e-7)."""
+
+    def minus_log_likelihood(x: float) -> float:
+        concordant = n - b - c
+        value = b * np.log(x + margin) + concordant * np.log(1 - 2 * x - margin)
+        return -(value + (c * np.log(x) if c else 0.0))
+
+    top = (1 - margin) / 2
+    found = minimize_scalar(
+        minus_log_likelihood, bounds=(1e-12, top - 1e-12), method="bounded",
+        options={"xatol": 1e-12},
+    )  # fmt: skip
+    assert restricted_rate(b, c, n, margin) == pytest.approx(found.x, abs=1e-7)
+
+
+def _simulated(n: int, only_challenger: float, only_champion: float, gates: int, seed: int):
+    rng = np.random.default_rng(seed)
+    counts = rng.multinomial(
+        n, [only_challenger, only_champion, 1 - only_challenger - only_champion], gates
+    )
+    return [not_worse_p(_paired(int(b), int(c), n), 0.05) for b, c, _ in counts]
+
+
+def test_the_not_worse_test_holds_its_level_at_the_margin_and_its_stated_power() -> None:
+    """A challenger exactly the margin worse is called not worse in about α of the gates; one
+    exactly as good, the two failing independently at 1/2, in about the stated power."""
+    at_margin = np.mean(np.array(_simulated(1000, 0.15, 0.10, 4000, 0)) < 0.05)
+    assert 0.035 < at_margin < 0.065
+    power = not_worse_power(500, 0.05, 0.05)
+    assert 0.4 < power < 0.55
+    equal = np.mean(np.array(_simulated(500, 0.25, 0.25, 4000, 1)) < 0.05)
+    assert equal == pytest.approx(power, abs=0.025)
+    # the figures docs/algorithm.md states for the default margin and level
+    stated = {n: round(100 * not_worse_power(n, 0.05, 0.05)) for n in (100, 500, 1000, 2000)}
+    assert stated == {100: 17, 500: 48, 1000: 72, 2000: 94}
 
 
 def test_worse_on_the_held_out_test_is_refused_however_good_on_the_archive() -> None:
@@ -69,12 +119,55 @@ def test_worse_on_the_held_out_test_is_refused_however_good_on_the_archive() -> 
 
 
 def test_worse_on_the_archive_is_refused_however_good_on_the_held_out_test() -> None:
-    decision = _decide(_paired(0, 15), _paired(30, 5))
+    decision = _decide(_paired(0, 15), _paired(80, 5))
     assert decision.verdict == "rejected"
     assert decision.test.passed and decision.archive is not None and not decision.archive.passed
-    assert (
-        "fails more on the failure archive" in decision.reason and "a regression" in decision.reason
+    assert decision.archive.binding and decision.reason.endswith(
+        "is not shown to be within 5 points of the champion on the failure archive "
+        f"(non-inferiority p = {decision.archive.p_value:.3g} ≥ α = 0.05): a regression"
     )
+
+
+def test_a_regression_the_old_test_let_through_now_vetoes_and_a_small_archive_only_warns() -> None:
+    """Newly failing 4 of 10 archive scenarios (McNemar p = 0.0625) or 7 against 2 of 50 was
+    promoted by "not significantly worse"; "shown not worse" refuses both, and an archive
+    below archive_min_size can only warn."""
+    four_of_ten = _paired(4, 0, 10)
+    seven_of_fifty = PairedEvaluation(
+        scenarios=50, champion_failures=2, challenger_failures=7, only_challenger_fails=5,
+        only_champion_fails=0, champion_reward=0.0, challenger_reward=0.0,
+    )  # fmt: skip
+    for archive in (four_of_ten, seven_of_fifty):
+        gate = GateConfig(archive_min_size=archive.scenarios)
+        assert _decide(_paired(0, 15), archive, gate).verdict == "rejected"
+        warned = _decide(_paired(0, 15), archive)  # the default minimum is 100 scenarios
+        assert warned.verdict == "promoted" and not warned.archive.binding
+        assert f"only a warning: {archive.scenarios} archive scenarios, fewer than " in (
+            warned.reason
+        )
+    # as good as the champion on 2000 scenarios: shown not worse
+    same = _decide(_paired(0, 15), _paired(100, 100, 2000))
+    assert same.verdict == "promoted" and same.archive.binding and same.archive.p_value < 1e-4
+
+
+def test_the_gate_leaves_the_two_policies_own_test_failures_out_of_the_archive(tmp_path) -> None:
+    """The champion fails every scenario its own policy failed in its run's test; they would
+    only count for the challenger. Its run's other failures (earlier epochs, curricula) stay."""
+    scenarios = held_out_scenarios("lunar-lander", 6)
+    run = tmp_path / "champion-run"
+    entries = [
+        ArchiveEntry(scenario=scenarios[0], source=str(run), epoch=3, kind="test"),  # its own
+        ArchiveEntry(scenario=scenarios[1], source=str(run), epoch=2, kind="test"),  # earlier
+        ArchiveEntry(scenario=scenarios[2], source=str(run), epoch=3, kind="curriculum"),
+        ArchiveEntry(scenario=scenarios[3], source="elsewhere", epoch=3, kind="test"),
+        ArchiveEntry(scenario=scenarios[4], source=str(tmp_path / "new"), epoch=1, kind="test"),
+    ]
+    archive = FailureArchive(benchmark="lunar-lander").add(entries)
+    played, left_out = archive_gate_scenarios(
+        archive, [(str(tmp_path / "x" / ".." / "champion-run"), 3), (str(tmp_path / "new"), 1)]
+    )
+    assert left_out == 2 and played == [scenarios[1], scenarios[2], scenarios[3]]
+    assert archive_gate_scenarios(archive, [(None, 3)]) == (archive.scenarios, 0)
 
 
 def test_better_on_both_is_promoted_and_reward_is_a_margin() -> None:
