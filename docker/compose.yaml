@@ -62,9 +62,9 @@ services:
     command:
     - sh
     - -c
-    - gcurriculum stack auth-config --out /home/gcurriculum/basic_auth.ini && exec mlflow server --app-name
-      basic-auth --artifacts-destination /home/gcurriculum/mlartifacts --host 0.0.0.0 --port 5000 --workers
-      1
+    - gcurriculum stack auth-config --out /home/gcurriculum/basic_auth.ini && { gcurriculum stack runner-user
+      --url http://127.0.0.1:5000 & } && exec mlflow server --app-name basic-auth --artifacts-destination
+      /home/gcurriculum/mlartifacts --host 0.0.0.0 --port 5000 --workers 1
     env_file:
     - ../.stack/compose/mlflow.env
     depends_on:

@@ -6,9 +6,13 @@ cluster runs without Dask's diagnostics (`LOCAL_CLUSTER_SETTINGS`)."""
 
 from __future__ import annotations
 
+import base64
 import ipaddress
+import json
 import os
 import secrets
+import urllib.error
+import urllib.request
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -105,9 +109,10 @@ def check_tls(address: str) -> None:
 
 def check_cluster(address: str | None) -> None:
     """An existing Dask cluster writes to the servers from its workers: `ConfigError` unless
-    the tracking URI is a server, and, for a cluster on other machines, unless it is reached
-    over TLS (`check_tls`) and neither server is given by a loopback address the workers could
-    not reach."""
+    the tracking URI is a server, for a cluster on other machines unless it is reached over TLS
+    (`check_tls`) and neither server is given by a loopback address the workers could not
+    reach, and for any unless the MLflow user its tasks would get is not an admin
+    (`check_not_admin`)."""
     if address is None:
         return
     if is_sqlite(tracking.tracking_uri()):
@@ -115,9 +120,13 @@ def check_cluster(address: str | None) -> None:
             "address: a Dask cluster's workers need MLFLOW_TRACKING_URI to be a tracking "
             "server, not a SQLite file"
         )
-    if _loopback(_scheduler_host(address)):
-        return
-    check_tls(address)
+    if not _loopback(_scheduler_host(address)):
+        check_tls(address)
+        _check_reachable_servers(address)
+    check_not_admin(tracking.tracking_uri())
+
+
+def _check_reachable_servers(address: str) -> None:
     for key in ("MLFLOW_TRACKING_URI", "PREFECT_API_URL"):
         value = tracking.tracking_uri() if key == "MLFLOW_TRACKING_URI" else os.environ.get(key)
         if value is None:
@@ -215,3 +224,28 @@ def workers_share_this_api() -> Iterator[None]:
 def is_local(address: str | None) -> bool:
     """A local cluster (None) or one whose scheduler is on this machine."""
     return address is None or _loopback(_scheduler_host(address))
+
+
+def check_not_admin(uri: str) -> None:
+    """`ConfigError` if this process's MLflow user (``MLFLOW_TRACKING_USERNAME``) is an admin
+    of the tracking server at ``uri``: a cluster's tasks receive the credentials they report
+    with, and an admin's could make users and change every permission. A server without
+    MLflow's basic auth, or one that does not answer, is not refused here."""
+    username = os.environ.get("MLFLOW_TRACKING_USERNAME")
+    password = os.environ.get("MLFLOW_TRACKING_PASSWORD")
+    if not username or not password:
+        return
+    request = urllib.request.Request(f"{uri.rstrip('/')}/api/2.0/mlflow/users/current")
+    token = base64.b64encode(f"{username}:{password}".encode()).decode()
+    request.add_header("Authorization", f"Basic {token}")
+    try:
+        with urllib.request.urlopen(request, timeout=30) as response:
+            user = json.loads(response.read().decode()).get("user", {})
+    except (urllib.error.URLError, OSError, ValueError):
+        return
+    if user.get("is_admin"):
+        raise ConfigError(
+            f"address: MLFLOW_TRACKING_USERNAME {username} is an admin of {uri}, and a "
+            "cluster's tasks get the credentials they report with; use a user that is not "
+            "(on the stack, its runner: set -a; . .stack/client.env; set +a)"
+        )

@@ -1,4 +1,5 @@
-"""``gcurriculum stack up | down | status | init | compose | auth-config``: the server stack."""
+"""``gcurriculum stack up | down | status | init | compose | auth-config | runner-user``: the
+server stack."""
 
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ def up(directory: StackDir = Path(".stack")) -> None:
         Stack(directory).up(lambda line: out.print(line, highlight=False))
     except StackError as error:
         raise fail(str(error)) from None
-    out.print(f"point runs at it: set -a; . {directory / 'stack.env'}; set +a", highlight=False)
+    out.print(f"point runs at it: set -a; . {directory / 'client.env'}; set +a", highlight=False)
 
 
 @stack_app.command()
@@ -58,8 +59,9 @@ def status(directory: StackDir = Path(".stack")) -> None:
 
 @stack_app.command()
 def init(directory: StackDir = Path(".stack")) -> None:
-    """Generate the credentials (DIR/stack.env) and the compose env files (DIR/compose/), and
-    start nothing: what `docker compose -f docker/compose.yaml up` needs."""
+    """Generate the credentials (DIR/stack.env, the clients' DIR/client.env) and the compose env
+    files (DIR/compose/), and start nothing: what `docker compose -f docker/compose.yaml up`
+    needs."""
     from stack import Stack, StackError
     from stack.compose import write_compose_files
 
@@ -69,7 +71,8 @@ def init(directory: StackDir = Path(".stack")) -> None:
         raise fail(str(error)) from None
     written = write_compose_files(values, directory / "compose")
     out.print(
-        f"wrote {directory / 'stack.env'} and {len(written)} files in {directory / 'compose'}"
+        f"wrote {directory / 'stack.env'}, {directory / 'client.env'} and {len(written)} files "
+        f"in {directory / 'compose'}"
     )
 
 
@@ -99,3 +102,28 @@ def auth_config_command(out_file: Annotated[Path, typer.Option("--out")]) -> Non
         write_private(out_file, auth_config_from_environment(dict(os.environ)))
     except KeyError as error:
         raise fail(f"environment: {error.args[0]} is not set") from None
+
+
+@stack_app.command("runner-user")
+def runner_user_command(
+    url: Annotated[str, typer.Option(help="The MLflow server.")] = "http://127.0.0.1:5000",
+    wait: Annotated[float, typer.Option(help="Seconds to wait for it to answer.")] = 180.0,
+) -> None:
+    """Make MLflow's runner user (or set its password) as the admin, from this process's
+    environment (MLFLOW_ADMIN_* and MLFLOW_RUNNER_*): what `stack up` does, for the MLflow
+    container of docker/compose.yaml."""
+    from stack.compose import RUNNER_MAKER_KEYS
+    from stack.users import UserApi, UserApiError, ensure_runner, wait_until_up
+
+    missing = [key for key in RUNNER_MAKER_KEYS if not os.environ.get(key)]
+    if missing:
+        raise fail(f"environment: {missing[0]} is not set")
+    try:
+        wait_until_up(url, wait)
+        api = UserApi(url, os.environ["MLFLOW_ADMIN_USERNAME"], os.environ["MLFLOW_ADMIN_PASSWORD"])
+        made = ensure_runner(
+            api, os.environ["MLFLOW_RUNNER_USERNAME"], os.environ["MLFLOW_RUNNER_PASSWORD"]
+        )
+    except UserApiError as error:
+        raise fail(str(error)) from None
+    out.print(f"runner user {os.environ['MLFLOW_RUNNER_USERNAME']} {'made' if made else 'kept'}")

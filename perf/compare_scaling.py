@@ -25,7 +25,7 @@ Each step runs in processes of its own (an earlier version trained the one-worke
 this script, whose claimed CPU and pinned Prefect server then slowed every later step).
 
     python perf/compare_scaling.py [--workers 2] [--epochs 3] [--seeds 2] [--logs DIR]
-    set -a; . .stack/stack.env; set +a                  # on the stack (gcurriculum stack up)
+    set -a; . .stack/client.env; set +a                 # on the stack (gcurriculum stack up)
     python perf/compare_scaling.py --tracking-uri "$MLFLOW_TRACKING_URI"
 """
 

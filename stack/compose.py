@@ -66,8 +66,7 @@ def service_env_files(values: dict[str, str]) -> dict[str, str]:
             environment |= {
                 AUTH_DATABASE_URI: f"postgresql+psycopg://{db.role}:{values[db.password_key]}"
                 f"@postgres:5432/{db.name}",
-                "MLFLOW_TRACKING_USERNAME": values["MLFLOW_TRACKING_USERNAME"],
-                "MLFLOW_TRACKING_PASSWORD": values["MLFLOW_TRACKING_PASSWORD"],
+                **{key: values[key] for key in RUNNER_MAKER_KEYS},
             }
         files[service.name] = credentials.render_env(environment)
     return files
@@ -75,14 +74,22 @@ def service_env_files(values: dict[str, str]) -> dict[str, str]:
 
 AUTH_DATABASE_URI = "GCURRICULUM_MLFLOW_AUTH_DATABASE_URI"
 """The MLflow container's env: the auth database `auth_config_from_environment` writes."""
+RUNNER_MAKER_KEYS = (
+    "MLFLOW_ADMIN_USERNAME",
+    "MLFLOW_ADMIN_PASSWORD",
+    "MLFLOW_RUNNER_USERNAME",
+    "MLFLOW_RUNNER_PASSWORD",
+)
+"""The MLflow container's env: the admin, for its auth config and to make the runner user
+(``gcurriculum stack runner-user``, in the background once the server answers)."""
 
 
 def auth_config_from_environment(environ: dict[str, str]) -> str:
     """MLflow's auth config from the MLflow container's own environment."""
     return auth_config(
         environ[AUTH_DATABASE_URI],
-        environ["MLFLOW_TRACKING_USERNAME"],
-        environ["MLFLOW_TRACKING_PASSWORD"],
+        environ["MLFLOW_ADMIN_USERNAME"],
+        environ["MLFLOW_ADMIN_PASSWORD"],
     )
 
 
@@ -158,7 +165,11 @@ def compose_document() -> dict[str, object]:
             entry["ports"] = [f"{HOST}:{service.default_port}:{port}"]
         if service is MLFLOW:
             write = f"gcurriculum stack auth-config --out {IN_CONTAINER['auth_config']}"
-            entry["command"] = ["sh", "-c", f"{write} && exec {' '.join(command)}"]
+            mlflow_url = f"http://127.0.0.1:{IN_CONTAINER['mlflow_port']}"
+            runner = f"gcurriculum stack runner-user --url {mlflow_url}"
+            entry["command"] = [
+                "sh", "-c", f"{write} && {{ {runner} & }} && exec {' '.join(command)}"
+            ]  # fmt: skip
             entry["volumes"] = ["mlartifacts:/home/gcurriculum/mlartifacts"]
         if service is WORKER:
             entry["volumes"] = ["runs:/home/gcurriculum/runs"]

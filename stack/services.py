@@ -109,8 +109,9 @@ WORKER = Service(
         "PREFECT_API_URL": "http://{prefect}:{prefect_port}/api",
         "PREFECT_API_AUTH_STRING": "{PREFECT_API_AUTH_STRING}",
         "MLFLOW_TRACKING_URI": "http://{mlflow}:{mlflow_port}",
-        "MLFLOW_TRACKING_USERNAME": "{MLFLOW_TRACKING_USERNAME}",
-        "MLFLOW_TRACKING_PASSWORD": "{MLFLOW_TRACKING_PASSWORD}",
+        # the runner, never the admin: its flow runs write runs and versions, nothing more
+        "MLFLOW_TRACKING_USERNAME": "{MLFLOW_RUNNER_USERNAME}",
+        "MLFLOW_TRACKING_PASSWORD": "{MLFLOW_RUNNER_PASSWORD}",
         "PREFECT_HOME": "{home}/worker",
     },
 )

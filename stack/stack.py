@@ -3,13 +3,15 @@
 
 ``up`` generates the credentials into ``stack.env`` (0600) at first use, makes the PostgreSQL
 cluster with a role per service, writes MLflow's basic-auth config (0600), then starts the
-Prefect server (API auth on), the MLflow server (basic auth) and a process worker, each with
-its own secrets in its environment and none on its command line, every port on 127.0.0.1.
-A port held by a process the stack did not start is refused in one line. ``down`` stops what
-``up`` started, and only that: a recorded PID that now names another process is left alone.
-Point runs (and the prefect / mlflow CLIs) at the stack with::
+Prefect server (API auth on) and the MLflow server (basic auth), makes MLflow's runner user
+(`stack.users`) and starts a process worker, each with its own secrets in its environment and
+none on its command line, every port on 127.0.0.1. A port held by a process the stack did not
+start is refused in one line. ``down`` stops what ``up`` started, and only that: a recorded PID
+that now names another process is left alone. Clients get ``client.env`` (0600: the servers'
+addresses, the Prefect auth string and the runner's credentials, nothing else); point runs
+(and the prefect / mlflow CLIs) at the stack with::
 
-    set -a; . .stack/stack.env; set +a
+    set -a; . .stack/client.env; set +a
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from stack.services import (
     Service,
     auth_config,
 )
+from stack.users import UserApi, UserApiError, ensure_runner
 
 STARTUP_SECONDS = 180
 
@@ -54,6 +57,7 @@ class Stack:
         self.root = Path(root).absolute()  # the servers run in other directories
         self._ports = dict(ports or {})
         self.env_file = self.root / "stack.env"
+        self.client_file = self.root / "client.env"
         self.logs = self.root / "logs"
         self.pids = self.root / "pids"
         self.home = self.root / "home"
@@ -75,6 +79,9 @@ class Stack:
         if values != existing:
             self._make_root()
             credentials.write_private(self.env_file, credentials.render_env(values))
+        client = credentials.render_env(credentials.client_values(values))
+        if not self.client_file.exists() or self.client_file.read_text() != client:
+            credentials.write_private(self.client_file, client)
         return values
 
     def _make_root(self) -> None:
@@ -196,15 +203,14 @@ class Stack:
         )
         credentials.write_private(
             self.auth_config_path,
-            auth_config(
-                database, values["MLFLOW_TRACKING_USERNAME"], values["MLFLOW_TRACKING_PASSWORD"]
-            ),
+            auth_config(database, values["MLFLOW_ADMIN_USERNAME"], values["MLFLOW_ADMIN_PASSWORD"]),
         )
         for service in SERVERS:
             self._spawn(service, values)
         for service in SERVERS:
             self._wait(service)
             report(f"{service.name:9s} http://{HOST}:{self.port(service.name)}")
+        self._make_runner(values, report)
         pool = subprocess.run(
             [str(Path(sys.executable).with_name("prefect")), "work-pool", "create", WORK_POOL,
              "--type", "process", "--overwrite"],
@@ -216,6 +222,21 @@ class Stack:
         self._wait(WORKER)
         report(f"worker    pool {WORK_POOL}")
         return values
+
+    def _make_runner(self, values: dict[str, str], report: Callable[[str], None]) -> None:
+        admin = UserApi(
+            f"http://{HOST}:{self.port('mlflow')}",
+            values["MLFLOW_ADMIN_USERNAME"],
+            values["MLFLOW_ADMIN_PASSWORD"],
+        )
+        try:
+            made = ensure_runner(
+                admin, values["MLFLOW_RUNNER_USERNAME"], values["MLFLOW_RUNNER_PASSWORD"]
+            )
+        except UserApiError as error:
+            raise StackError(f"mlflow: cannot make the runner user: {error}") from None
+        if made:
+            report(f"mlflow    runner user {values['MLFLOW_RUNNER_USERNAME']} made")
 
     def down(self, report: Callable[[str], None] = print) -> None:
         """Stop the worker and the servers, then PostgreSQL: only processes it started."""

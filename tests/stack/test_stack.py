@@ -1,9 +1,10 @@
 """The server stack, locked down: up on loopback with both APIs refusing requests without
-credentials, no secret on any process's command line or in a file others can read, one
-PostgreSQL role per service; a smoke deployment through its worker; a comparison on a Dask
-cluster of separately started scheduler and workers giving the tables of the embedded run;
-down stopping only what it started. And docker/compose.yaml, rendered as compose would,
-giving every service its own, non-empty secrets."""
+credentials, clients, the worker and a cluster's tasks on a runner user that cannot administer
+MLflow, no secret on any process's command line or in a file others can read, one PostgreSQL
+role per service; a smoke deployment through its worker; a comparison on a Dask cluster of
+separately started scheduler and workers giving the tables of the embedded run, its tasks never
+given the admin's password; down stopping only what it started. And docker/compose.yaml,
+rendered as compose would, giving every service its own, non-empty secrets."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ import yaml
 from schemas import metrics as M
 from stack import Stack, StackError, processes
 from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
-from stack.credentials import is_secret
+from stack.credentials import CLIENT_KEYS, client_values, is_secret, read_env
 from stack.processes import recorded_pid
 from stack.services import DATABASES, SERVICES
 from tests.cli import invoke_cli
@@ -43,6 +44,13 @@ def _free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
+
+
+def _json(url: str, auth: str) -> dict:
+    request = urllib.request.Request(url)
+    request.add_header("Authorization", f"Basic {base64.b64encode(auth.encode()).decode()}")
+    with urllib.request.urlopen(request, timeout=60) as response:
+        return json.loads(response.read())
 
 
 def _status(url: str, auth: str | None = None, data: bytes | None = None) -> int:
@@ -76,26 +84,45 @@ def stack() -> Iterator[tuple[Stack, dict[str, str], Path]]:
         shutil.rmtree(tmp_path, ignore_errors=True)
 
 
-def _client_env(values: dict[str, str], home: Path) -> dict[str, str]:
+def _client_env(stack_: Stack, home: Path) -> dict[str, str]:
+    """This process's environment less its servers, and the stack's client.env."""
     env = {k: v for k, v in os.environ.items() if not k.startswith(("MLFLOW_", "PREFECT_"))}
-    return {**env, **values, "PREFECT_HOME": str(home)}
+    return {**env, **read_env(stack_.client_file), "PREFECT_HOME": str(home)}
 
 
 @needs_postgres
 def test_both_apis_refuse_a_request_without_credentials(stack) -> None:
     stack_, values, _ = stack
+    client = client_values(values)
     assert stack_.status() == {name: True for name in SERVICES}
-    prefect = values["PREFECT_API_URL"]
+    prefect = client["PREFECT_API_URL"]
     assert _status(f"{prefect}/flow_runs/filter", data=b"{}") == 401
     assert _status(f"{prefect}/flow_runs/filter", "gcurriculum:wrong", b"{}") == 401
     assert _status(f"{prefect}/flow_runs/filter", values["PREFECT_API_AUTH_STRING"], b"{}") == 200
     assert _status(f"{prefect}/health") == 200  # the probe stays open
-    mlflow = values["MLFLOW_TRACKING_URI"]
+    mlflow = client["MLFLOW_TRACKING_URI"]
     search = f"{mlflow}/api/2.0/mlflow/experiments/search?max_results=5"
-    admin = f"{values['MLFLOW_TRACKING_USERNAME']}:{values['MLFLOW_TRACKING_PASSWORD']}"
+    admin = f"{values['MLFLOW_ADMIN_USERNAME']}:{values['MLFLOW_ADMIN_PASSWORD']}"
+    runner = f"{client['MLFLOW_TRACKING_USERNAME']}:{client['MLFLOW_TRACKING_PASSWORD']}"
     assert _status(search) == 401
-    assert _status(search, f"{values['MLFLOW_TRACKING_USERNAME']}:wrong") == 401
-    assert _status(search, admin) == 200
+    assert _status(search, f"{values['MLFLOW_ADMIN_USERNAME']}:wrong") == 401
+    assert _status(search, admin) == 200 and _status(search, runner) == 200
+    # the runner writes runs and models but administers nothing: no users, no admin rights
+    users = f"{mlflow}/api/2.0/mlflow/users"
+    make = json.dumps({"username": "intruder", "password": "x" * 12}).encode()
+    assert _status(f"{users}/create", runner, make) == 403
+    promote = json.dumps({"username": client["MLFLOW_TRACKING_USERNAME"], "is_admin": True})
+    request = urllib.request.Request(f"{users}/update-admin", promote.encode(), method="PATCH")
+    request.add_header("Content-Type", "application/json")
+    request.add_header("Authorization", f"Basic {base64.b64encode(runner.encode()).decode()}")
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(request, timeout=60)
+    assert refused.value.code == 403
+    current = _json(f"{users}/current", runner)
+    assert current["user"] == {
+        "id": current["user"]["id"], "is_admin": False,
+        "username": "gcurriculum-runner",
+    }  # fmt: skip
     listening = subprocess.run(["ss", "-ltn"], capture_output=True, text=True).stdout
     for name in ("postgres", "prefect", "mlflow"):
         port = stack_.port(name)
@@ -118,11 +145,27 @@ def test_no_secret_is_on_a_command_line_or_in_a_file_others_can_read(stack) -> N
             if any(s.encode() in text for s in secrets):
                 assert path.stat().st_mode & 0o077 == 0, path  # only the owner reads it
     assert (stack_.root / "stack.env").stat().st_mode & 0o777 == 0o600
-    # each server's environment holds its own secrets only
+    # clients get the addresses, Prefect's auth string and the runner's credentials only
+    assert stack_.client_file.stat().st_mode & 0o777 == 0o600
+    client = read_env(stack_.client_file)
+    assert tuple(client) == CLIENT_KEYS
+    server_only = {k: v for k, v in values.items() if is_secret(k) and "RUNNER" not in k}
+    assert not [k for k, v in server_only.items() if k != "PREFECT_API_AUTH_STRING" and (
+        v in stack_.client_file.read_text()
+    )]  # fmt: skip
+    # each server's environment holds its own secrets only; the worker is the runner
     for service, forbidden in (
-        ("prefect", ["MLFLOW_TRACKING_PASSWORD", "MLFLOW_DB_PASSWORD", "POSTGRES_PASSWORD"]),
+        ("prefect", ["MLFLOW_ADMIN_PASSWORD", "MLFLOW_DB_PASSWORD", "POSTGRES_PASSWORD"]),
         ("mlflow", ["PREFECT_API_AUTH_STRING", "PREFECT_DB_PASSWORD", "POSTGRES_PASSWORD"]),
-        ("worker", ["POSTGRES_PASSWORD", "PREFECT_DB_PASSWORD", "MLFLOW_DB_PASSWORD"]),
+        (
+            "worker",
+            [
+                "POSTGRES_PASSWORD",
+                "PREFECT_DB_PASSWORD",
+                "MLFLOW_DB_PASSWORD",
+                "MLFLOW_ADMIN_PASSWORD",
+            ],
+        ),
     ):
         pid = recorded_pid(stack_.root / "pids" / f"{service}.pid")
         environ = Path(f"/proc/{pid}/environ").read_bytes().decode(errors="replace")
@@ -162,8 +205,8 @@ def test_every_service_has_a_role_owning_only_its_database(stack) -> None:
 
 @needs_postgres
 def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack) -> None:
-    _, values, tmp_path = stack
-    env = _client_env(values, tmp_path / "client-home")
+    stack_, _, tmp_path = stack
+    env = _client_env(stack_, tmp_path / "client-home")
     deployed = subprocess.run(
         [sys.executable, "-m", "prefect", "--no-prompt", "deploy", "--name", "train"],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
@@ -184,7 +227,7 @@ def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack
     assert json.loads(ran.stdout.strip().splitlines()[-1])["state"] == "Completed"
     check = (
         "from mlflow import MlflowClient\n"
-        f"c = MlflowClient({values['MLFLOW_TRACKING_URI']!r})\n"
+        f"c = MlflowClient({env['MLFLOW_TRACKING_URI']!r})\n"
         "e = c.get_experiment_by_name('gcurriculum-lunar-lander')\n"
         "(r,) = c.search_runs([e.experiment_id])\n"
         f"h = c.get_metric_history(r.info.run_id, {M.FAILURE_RATE!r})\n"
@@ -212,10 +255,11 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
     credentials the flow hands them, and give the tables of the same grid trained embedded (in
     this process, on the test's Prefect server and a SQLite store). A worker that cannot see
     the run directory is refused."""
-    _, values, tmp_path = stack
-    env = _client_env(values, tmp_path / "client-home")
+    stack_, values, tmp_path = stack
+    env = _client_env(stack_, tmp_path / "client-home")
     env["GCURRICULUM_PIN_CPU"] = "0"
     workers_env = {k: v for k, v in env.items() if not k.startswith(("MLFLOW_", "PREFECT_"))}
+    workers_env["PYTHONPATH"] = str(ROOT)  # for tests.stack.task_arguments
     scheduler_port = _free_port()
     address = f"tcp://127.0.0.1:{scheduler_port}"
     dask = [str(Path(sys.executable).with_name("dask"))]
@@ -262,11 +306,28 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
             "[overrides]\nepochs = 1\n"
         )
         _wait_for_workers(address, 2)
+        _record_task_arguments(address)
+        # the stack's admin is refused in one line: a cluster's tasks get the credentials
+        as_admin = {
+            **env,
+            "MLFLOW_TRACKING_USERNAME": values["MLFLOW_ADMIN_USERNAME"],
+            "MLFLOW_TRACKING_PASSWORD": values["MLFLOW_ADMIN_PASSWORD"],
+        }
+        admin = _compare(["--spec", str(spec), "--dir", "as-admin", "--address", address],
+                         as_admin, tmp_path)  # fmt: skip
+        assert admin.returncode == 2 and admin.stderr.strip().startswith(
+            "error: address: MLFLOW_TRACKING_USERNAME gcurriculum is an admin of"
+        ), admin.stderr[-2000:]
+        assert not (tmp_path / "as-admin").exists()
         cluster = _compare(
             ["--spec", str(spec), "--dir", "on-cluster", "--address", address], env, tmp_path
         )
         assert cluster.returncode == 0, cluster.stderr[-3000:]
         assert _worker_secrets(address) == {}  # the tasks' credentials left with them
+        given = _task_arguments(address)
+        runner = env["MLFLOW_TRACKING_PASSWORD"].encode()
+        assert sum(runner in spec_ for spec_ in given) == 2  # the two runs got the runner's...
+        assert not [s for s in given if values["MLFLOW_ADMIN_PASSWORD"].encode() in s]  # ...only
         embedded = invoke_cli(
             "compare", "--spec", str(spec), "--dir", "embedded", "--workers", "1",
             cwd=mlflow_store, tracking=mlflow_store / "mlflow.db",
@@ -331,6 +392,26 @@ def _wait_for_workers(address: str, count: int) -> None:
 
     with Client(address, timeout=60) as client:
         client.wait_for_workers(count, timeout=120)
+
+
+def _record_task_arguments(address: str) -> None:
+    from distributed import Client
+
+    from tests.stack.task_arguments import TaskArguments
+
+    with Client(address, timeout=60) as client:
+        client.register_plugin(TaskArguments())
+
+
+def _task_arguments(address: str) -> list[bytes]:
+    """What every task the cluster's workers ran was given (pickled run specs)."""
+    from distributed import Client
+
+    from tests.stack.task_arguments import given
+
+    with Client(address, timeout=60) as client:
+        found = client.run(given)
+    return [spec for specs in found.values() for spec in specs]
 
 
 def _worker_secrets(address: str) -> dict[str, dict[str, str]]:
@@ -475,6 +556,11 @@ def test_compose_renders_each_service_its_own_non_empty_secrets(tmp_path: Path) 
     assert "POSTGRES_PASSWORD" not in rendered["prefect"] | rendered["mlflow"] | rendered["worker"]
     assert "MLFLOW_TRACKING_PASSWORD" not in rendered["prefect"]
     assert "PREFECT_DB_PASSWORD" not in rendered["worker"]
+    # the worker writes as the runner; only the MLflow container, which makes it, has the admin
+    assert rendered["worker"]["MLFLOW_TRACKING_PASSWORD"] == values["MLFLOW_RUNNER_PASSWORD"]
+    holders = [n for n, e in rendered.items() if values["MLFLOW_ADMIN_PASSWORD"] in e.values()]
+    assert holders == ["mlflow"]
+    assert "gcurriculum stack runner-user" in compose["services"]["mlflow"]["command"][-1]
     assert (
         values["PREFECT_DB_PASSWORD"] in rendered["prefect"]["PREFECT_API_DATABASE_CONNECTION_URL"]
     )
