@@ -83,19 +83,19 @@ def ensure_runner(api: UserApi, username: str, password: str) -> bool:
         return False
     api.call("POST", "/api/2.0/mlflow/users/create", {"username": username, "password": password})
     for experiment in api.pages("/api/2.0/mlflow/experiments/search", "experiments"):
-        if experiment["experiment_id"] == "0":
-            continue  # MLflow's Default experiment: no run of the project writes there
-        api.call(
-            "POST", "/api/2.0/mlflow/experiments/permissions/create",
-            {"experiment_id": experiment["experiment_id"], "username": username,
-             "permission": "MANAGE"},
-        )  # fmt: skip
+        if experiment["experiment_id"] != "0":  # MLflow's Default: no run of the project's
+            _grant(api, username, "experiment", experiment["experiment_id"])
     for model in api.pages("/api/2.0/mlflow/registered-models/search", "registered_models"):
-        api.call(
-            "POST", "/api/2.0/mlflow/registered-models/permissions/create",
-            {"name": model["name"], "username": username, "permission": "MANAGE"},
-        )  # fmt: skip
+        _grant(api, username, "registered_model", model["name"])
     return True
+
+
+def _grant(api: UserApi, username: str, kind: str, resource: str) -> None:
+    api.call(
+        "POST", "/api/3.0/mlflow/users/permissions/grant",
+        {"username": username, "resource_type": kind, "resource_id": resource,
+         "permission": "MANAGE"},
+    )  # fmt: skip
 
 
 def wait_until_up(url: str, seconds: float) -> None:

@@ -28,9 +28,10 @@ import yaml
 from schemas import metrics as M
 from stack import Stack, StackError, processes
 from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
-from stack.credentials import CLIENT_KEYS, client_values, is_secret, read_env
+from stack.credentials import CLIENT_KEYS, client_values, generate, is_secret, read_env
 from stack.processes import recorded_pid
 from stack.services import DATABASES, SERVICES
+from stack.users import UserApi, UserApiError, ensure_runner
 from tests.cli import invoke_cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -127,6 +128,47 @@ def test_both_apis_refuse_a_request_without_credentials(stack) -> None:
     for name in ("postgres", "prefect", "mlflow"):
         port = stack_.port(name)
         assert f"127.0.0.1:{port} " in listening and f"0.0.0.0:{port} " not in listening
+
+
+@needs_postgres
+def test_a_runner_made_on_an_older_stack_is_granted_what_the_admin_made(stack) -> None:
+    """An earlier stack's experiments and models were the admin's; a runner made then gets
+    MANAGE on them, so runs go on writing there; `stack up` again keeps the runner."""
+    _, values, _ = stack
+    url = client_values(values)["MLFLOW_TRACKING_URI"]
+    admin = UserApi(url, values["MLFLOW_ADMIN_USERNAME"], values["MLFLOW_ADMIN_PASSWORD"])
+    made = admin.call("POST", "/api/2.0/mlflow/experiments/create", {"name": "made-by-admin"})
+    admin.call("POST", "/api/2.0/mlflow/registered-models/create", {"name": "admins-model"})
+    assert ensure_runner(admin, "later-runner", "pw-" + "x" * 20)
+    assert not ensure_runner(admin, "later-runner", "pw-" + "y" * 20)  # kept, password set
+    later = UserApi(url, "later-runner", "pw-" + "y" * 20)
+    run = later.call(
+        "POST", "/api/2.0/mlflow/runs/create", {"experiment_id": made["experiment_id"]}
+    )
+    assert run["run"]["info"]["experiment_id"] == made["experiment_id"]
+    later.call(
+        "POST", "/api/2.0/mlflow/registered-models/set-tag",
+        {"name": "admins-model", "key": "k", "value": "v"},
+    )  # fmt: skip
+    with pytest.raises(UserApiError, match="HTTP 403"):
+        later.call("POST", "/api/2.0/mlflow/users/create", {"username": "u", "password": "p" * 12})
+
+
+def test_an_earlier_stack_env_keeps_its_admin_password_under_its_new_name() -> None:
+    earlier = {
+        "STACK_POSTGRES_PORT": "5433",
+        "POSTGRES_PASSWORD": "pg",
+        "PREFECT_DB_PASSWORD": "db",
+        "MLFLOW_TRACKING_USERNAME": "gcurriculum",
+        "MLFLOW_TRACKING_PASSWORD": "the-admins",
+        "PREFECT_API_URL": "http://127.0.0.1:4200/api",
+        "MLFLOW_TRACKING_URI": "http://127.0.0.1:5000",
+    }
+    values = generate(earlier, {})
+    assert values["MLFLOW_ADMIN_PASSWORD"] == "the-admins" and values["POSTGRES_PASSWORD"] == "pg"
+    assert not {"MLFLOW_TRACKING_PASSWORD", "PREFECT_API_URL", "MLFLOW_TRACKING_URI"} & set(values)
+    assert len(values["MLFLOW_RUNNER_PASSWORD"]) >= 24
+    assert client_values(values)["MLFLOW_TRACKING_PASSWORD"] == values["MLFLOW_RUNNER_PASSWORD"]
 
 
 @needs_postgres
