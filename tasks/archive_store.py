@@ -5,8 +5,9 @@ decision names the version it used.
 
 Writes are safe: an update (load, add, save) holds a lock for the benchmark's archive, and a
 version counts only once its ``archive.json`` is logged and the run is tagged ``complete``, so a
-save killed half-way leaves the previous version the one loaded. The lock is a file lock on
-this machine (the stack's topology: one tracking server, its writers on one host).
+save killed half-way leaves the previous version the one loaded. The lock (`tasks.locks`) is
+held by the Prefect server where there is one (every writer of a tracking server meets there:
+the host CLI, the compose worker, a cluster's tasks), else a file lock on this machine.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from gc_lib.results.failure_archive import run_failures
 from gc_lib.results.run_store import RunStore
-from schemas.archive import DEFAULT_ARCHIVE_CAP, FailureArchive
+from schemas.archive import DEFAULT_ARCHIVE_CAP, ArchiveEntry, FailureArchive
 from schemas.naming import archive_experiment_name
 from tasks.locks import lock
 from tasks.tracking import client, experiment_id
@@ -88,12 +89,24 @@ def add_runs(
     cap: int = DEFAULT_ARCHIVE_CAP,
     keep: int = KEEP_VERSIONS,
 ) -> FailureArchive:
-    """Add the failures of these runs to the benchmark's archive (a new version if any is new),
-    under the archive's lock."""
+    """Add the failures of these runs to the benchmark's archive (`add_entries`)."""
     entries = [e for d in run_dirs for e in run_failures(RunStore(d))]
+    return add_entries(benchmark, entries, ", ".join(str(d) for d in run_dirs), cap, keep)
+
+
+def add_entries(
+    benchmark: str,
+    entries: list[ArchiveEntry],
+    note: str,
+    cap: int = DEFAULT_ARCHIVE_CAP,
+    keep: int = KEEP_VERSIONS,
+) -> FailureArchive:
+    """Add ``entries`` to the benchmark's archive (a new version if any is new), under the
+    archive's lock (`tasks.locks`: every writer of the store, on the Prefect server where
+    there is one), so that no two writers save the same version."""
     with lock(archive_experiment_name(benchmark)):
         archive = load_archive(benchmark, cap)
         updated = archive.add(entries)
         if updated.version != archive.version:
-            save_archive(updated, note=", ".join(str(d) for d in run_dirs), keep=keep)
+            save_archive(updated, note=note, keep=keep)
     return updated

@@ -282,6 +282,48 @@ def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack
     assert checked.stdout.split() == ["FINISHED", "[1]", "[True]"], checked.stderr[-2000:]
 
 
+@needs_postgres
+def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> None:
+    """Two processes each save three archive versions and move the champion one version up at
+    a time by compare-and-swap: no version is saved twice or lost, and every step of the
+    champion is made exactly once. The locks are the Prefect server's (two global concurrency
+    limits), not files on this machine."""
+    stack_, _, tmp_path = stack
+    env = _client_env(stack_, tmp_path / "race-home")
+    env["TMPDIR"] = str(tmp_path / "race-tmp")  # where a file lock would be
+    (tmp_path / "race-tmp").mkdir()
+    racer = [sys.executable, str(ROOT / "tests" / "stack" / "racer.py")]
+
+    def run(*args: str) -> dict:
+        done = subprocess.run(
+            [*racer, *args], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+        )
+        assert done.returncode == 0, done.stderr[-3000:]
+        lines = done.stdout.strip().splitlines()
+        return json.loads(lines[-1]) if lines else {}
+
+    run("setup", "race-model", "7")
+    racers = [
+        subprocess.Popen(
+            [*racer, "race", name, str(first), "3", "race-model", "7"],
+            cwd=tmp_path,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for name, first in (("a", 0), ("b", 3))
+    ]
+    outputs = [process.communicate(timeout=600) for process in racers]
+    assert [process.returncode for process in racers] == [0, 0], outputs[0][1][-2000:]
+    moved = [json.loads(out.strip().splitlines()[-1])["moved_from"] for out, _ in outputs]
+    assert sorted(moved[0] + moved[1]) == list(range(1, 7))  # each step once, none twice
+    found = run("check")
+    assert found["version"] == 6 and found["sources"] == ["a"] * 3 + ["b"] * 3
+    assert len(found["locks"]) == 2  # the archive's and the model's champion's
+    assert not list((tmp_path / "race-tmp").glob("gcurriculum-locks-*"))
+
+
 def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
     return subprocess.Popen(
         command, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True
