@@ -90,6 +90,33 @@ def _raise_terminated(signum: int, frame: object) -> None:
 
 
 @contextmanager
+def unreachable_servers_end_in_one_line(kept: str, again: str) -> Iterator[None]:
+    """A run that fails because MLflow or the Prefect server stayed away longer than their
+    clients retry (docs/faults.md) ends in one line (exit 1): what failed, what is kept, how to
+    continue; not in a traceback."""
+    import httpx
+    import requests
+    from mlflow.exceptions import MlflowException
+
+    try:
+        yield
+    except (MlflowException, httpx.HTTPError, requests.exceptions.ConnectionError) as error:
+        server = (
+            "mlflow"
+            if isinstance(error, MlflowException | requests.RequestException)
+            else "prefect"
+        )
+        first = (str(error).strip().splitlines() or [type(error).__name__])[0][:300]
+        err.print(
+            f"[bold red]error:[/] {server}: {escape(first)}; {escape(kept)}; continue with "
+            f"`gcurriculum {escape(again)}`",
+            highlight=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(code=1) from None
+
+
+@contextmanager
 def interruptible(kept: str, again: str, progress: str | None = None) -> Iterator[None]:
     """Ctrl-C (exit 130) or SIGTERM (exit 143): say what is kept, how to continue and (with
     ``progress``, a ``gcurriculum`` command line) how to see how far it got.

@@ -21,6 +21,7 @@ from gcurriculum.support import (
     fail,
     interruptible,
     parse_overrides,
+    unreachable_servers_end_in_one_line,
 )
 from schemas import BENCHMARK_IDS
 from schemas.config import RunConfig
@@ -72,7 +73,8 @@ def _run_training(config: RunConfig, run_dir: str, register: bool, cores: int | 
         raise fail(f"run_dir: {error}") from None
     except ValueError as error:
         raise fail(str(error)) from None
-    with interruptible(f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"):
+    kept, again = f"the committed epochs are kept in {run_dir}", f"resume {run_dir}"
+    with interruptible(kept, again), unreachable_servers_end_in_one_line(kept, again):
         summary = genetic_curriculum(config, run_dir, register, cores)
     print_summary(summary)
 

@@ -2,18 +2,19 @@
 from the stack's servers, each a mode of this script (the client environment is the stack's):
 
     python racer.py setup MODEL VERSIONS   # a model of VERSIONS versions, champion 1
-    python racer.py race NAME FIRST ROUNDS MODEL LAST
+    python racer.py race NAME FIRST ROUNDS MODEL LAST START
     python racer.py check                  # the lunar-lander archive, the servers' locks
 
-``race``: ROUNDS archive updates of one entry each (held-out scenarios FIRST...), then champion
-moves one version up at a time, each a compare-and-swap from the version it read, until LAST;
-prints the versions it moved from.
+``race``: from time START on, rounds of one archive update (one entry, held-out scenarios
+FIRST..., ROUNDS of them) and one champion move one version up, a compare-and-swap from the
+version it read, until the champion is LAST; prints the versions it moved from.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+import time
 
 from mlflow import MlflowClient
 from prefect import get_client
@@ -36,17 +37,20 @@ def setup(model: str, versions: int) -> None:
     mlflow_client.set_registered_model_alias(model, CHAMPION, "1")
 
 
-def race(name: str, first: int, rounds: int, model: str, last: int) -> None:
+def race(name: str, first: int, rounds: int, model: str, last: int, start: float) -> None:
     scenarios = held_out_scenarios("lunar-lander", first + rounds)[first:]
-    for index, scenario in enumerate(scenarios):
-        entry = ArchiveEntry(scenario=scenario, source=name, epoch=index, kind="test")
-        add_entries("lunar-lander", [entry], note=f"{name} {index}")
+    time.sleep(max(0.0, start - time.time()))  # both racers begin at the same moment
     moves = []
-    while True:
+    for index, scenario in enumerate([*scenarios, *[None] * (last - 1)]):
+        if scenario is not None:
+            entry = ArchiveEntry(scenario=scenario, source=name, epoch=index, kind="test")
+            add_entries("lunar-lander", [entry], note=f"{name} {index}")
         current = alias_version(model, CHAMPION)
         assert current is not None
         if int(current.version) >= last:
-            break
+            if scenario is None:
+                break
+            continue
         if move_champion(model, str(int(current.version) + 1), current.version):
             moves.append(int(current.version))
     print(json.dumps({"moved_from": moves}))
@@ -72,6 +76,6 @@ if __name__ == "__main__":
     if mode == "setup":
         setup(args[0], int(args[1]))
     elif mode == "race":
-        race(args[0], int(args[1]), int(args[2]), args[3], int(args[4]))
+        race(args[0], int(args[1]), int(args[2]), args[3], int(args[4]), float(args[5]))
     else:
         check()

@@ -303,9 +303,10 @@ def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> No
         return json.loads(lines[-1]) if lines else {}
 
     run("setup", "race-model", "7")
+    start = time.time() + 20  # past both racers' imports
     racers = [
         subprocess.Popen(
-            [*racer, "race", name, str(first), "3", "race-model", "7"],
+            [*racer, "race", name, str(first), "3", "race-model", "7", str(start)],
             cwd=tmp_path,
             env=env,
             stdout=subprocess.PIPE,
@@ -322,6 +323,127 @@ def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> No
     assert found["version"] == 6 and found["sources"] == ["a"] * 3 + ["b"] * 3
     assert len(found["locks"]) == 2  # the archive's and the model's champion's
     assert not list((tmp_path / "race-tmp").glob("gcurriculum-locks-*"))
+
+
+def _committed(run_dir: Path) -> int:
+    from gc_lib.results.run_store import RunStore
+
+    try:
+        return len(RunStore(run_dir).read_manifest().epochs)
+    except (OSError, ValueError):
+        return 0  # not written yet, or being replaced
+
+
+def _kill(stack_: Stack, name: str) -> None:
+    """SIGKILL a service and every process of its session (MLflow's server workers), or
+    PostgreSQL's postmaster (its backends leave with it)."""
+    if name == "postgres":
+        pid = int((stack_.cluster_dir / "postmaster.pid").read_text().split()[0])
+        os.kill(pid, 9)
+    else:
+        os.killpg(recorded_pid(stack_.root / "pids" / f"{name}.pid"), 9)
+
+
+@needs_postgres
+def test_a_run_goes_on_by_itself_through_each_server_killed(stack) -> None:
+    """A 5-epoch smoke training on the stack: the MLflow server SIGKILLed once epoch 1 is
+    committed, PostgreSQL once epoch 2 is and the Prefect server once epoch 3 is, each brought
+    back by `stack up` 3 s later. The run finishes by itself (the MLflow client retries refused
+    connections and the 503 the server answers while its database is down; Prefect's client
+    retries its API), and every epoch is in MLflow exactly once (docs/faults.md)."""
+    stack_, _, tmp_path = stack
+    env = _client_env(stack_, tmp_path / "faults-home")
+    run_dir = tmp_path / "faults" / "run"
+    log = tmp_path / "faults.log"
+    (tmp_path / "faults").mkdir()
+    training = _start(
+        [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--epochs", "5",
+         "--run-dir", str(run_dir), "--no-register"],
+        {**env, "COLUMNS": "200"}, log,
+    )  # fmt: skip
+    try:
+        for epoch, service in ((1, "mlflow"), (2, "postgres"), (3, "prefect")):
+            deadline = time.monotonic() + 600
+            while _committed(run_dir) < epoch and training.poll() is None:
+                assert time.monotonic() < deadline, log.read_text()[-3000:]
+                time.sleep(0.2)
+            assert training.poll() is None, log.read_text()[-3000:]
+            _kill(stack_, service)
+            time.sleep(3)
+            assert not stack_.status()[service]
+            stack_.up(report=lambda line: None)
+        assert training.wait(timeout=900) == 0, log.read_text()[-3000:]
+    finally:
+        if training.poll() is None:
+            os.killpg(training.pid, 9)
+    check = (
+        "from mlflow import MlflowClient\n"
+        "from gc_lib.results.run_store import RunStore\n"
+        f"run = RunStore({str(run_dir)!r}).read_manifest().mlflow_run_id\n"
+        f"h = MlflowClient().get_metric_history(run, {M.FAILURE_RATE!r})\n"
+        "print(sorted(m.step for m in h), MlflowClient().get_run(run).info.status)\n"
+    )
+    checked = subprocess.run(
+        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert checked.stdout.split() == ["[1,", "2,", "3,", "4,", "5]", "FINISHED"], checked.stderr[
+        -2000:
+    ]
+
+
+@needs_postgres
+def test_a_server_away_longer_than_the_retries_ends_the_run_in_one_line_and_resume_finishes_it(
+    stack,
+) -> None:
+    """With MLflow's client retrying nothing (MLFLOW_HTTP_REQUEST_MAX_RETRIES=0, an outage
+    longer than its retries in a few seconds) and the MLflow server killed after epoch 1: the
+    run stops with one line naming the resume command; once `stack up` has brought the server
+    back, that command finishes it, every epoch in MLflow once."""
+    stack_, _, tmp_path = stack
+    env = {**_client_env(stack_, tmp_path / "outage-home"), "COLUMNS": "200"}
+    run_dir = tmp_path / "outage" / "run"
+    (tmp_path / "outage").mkdir()
+    log = tmp_path / "outage.log"
+    no_retries = {**env, "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"}
+    training = subprocess.Popen(
+        [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--epochs", "3",
+         "--run-dir", str(run_dir), "--no-register"],
+        env=no_retries, stdout=subprocess.DEVNULL, stderr=log.open("w"),
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 600
+        while _committed(run_dir) < 1 and training.poll() is None:
+            assert time.monotonic() < deadline, log.read_text()[-3000:]
+            time.sleep(0.2)
+        _kill(stack_, "mlflow")
+        assert training.wait(timeout=600) == 1, log.read_text()[-3000:]
+    finally:
+        if training.poll() is None:
+            os.killpg(training.pid, 9)
+    lines = log.read_text().strip().splitlines()
+    assert not [line for line in lines if line.startswith("Traceback")], "\n".join(lines[-40:])
+    last = lines[-1]
+    assert last.startswith("error: mlflow: ") and last.endswith(
+        f"the committed epochs are kept in {run_dir}; continue with `gcurriculum resume {run_dir}`"
+    ), last
+    stack_.up(report=lambda line: None)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "gcurriculum", "resume", str(run_dir), "--no-register"],
+        env=env, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    check = (
+        "from mlflow import MlflowClient\n"
+        "from gc_lib.results.run_store import RunStore\n"
+        f"run = RunStore({str(run_dir)!r}).read_manifest().mlflow_run_id\n"
+        f"h = MlflowClient().get_metric_history(run, {M.FAILURE_RATE!r})\n"
+        "print(sorted(m.step for m in h), MlflowClient().get_run(run).info.status)\n"
+    )
+    checked = subprocess.run(
+        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert checked.stdout.split() == ["[1,", "2,", "3]", "FINISHED"], checked.stderr[-2000:]
 
 
 def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
