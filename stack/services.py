@@ -123,20 +123,21 @@ SERVERS = (PREFECT, MLFLOW)
 
 AUTH_CACHE_SECONDS = 60
 """How long MLflow's server keeps a verified password (MLflow's own cache, off by default):
-without it every request hashes the password again (docs/stack.md: 0.39-0.45 s a request on
-this project's machines, against 0.01 s for the unauthenticated health probe). A password
-change or a user's deletion clears it at once."""
+without it every request hashes the password again (`perf/stack_load.py`, docs/scaling.md). A
+password change or a user's deletion clears it at once."""
 
 
-def auth_config(database_uri: str, admin: str, password: str) -> str:
+def auth_config(
+    database_uri: str, admin: str, password: str, cache_seconds: int = AUTH_CACHE_SECONDS
+) -> str:
     """MLflow's basic-auth config: every request needs a user; new users may only read; a
-    verified password is kept `AUTH_CACHE_SECONDS`. The admin's name and password are in it
-    (the form every MLflow 3 reads), so it is written 0600 and its path, not its content, is
-    what the server is given."""
+    verified password is kept ``cache_seconds`` (0: never; `perf/stack_load.py` compares).
+    The admin's name and password are in it (the form every MLflow 3 reads), so it is written
+    0600 and its path, not its content, is what the server is given."""
     return (
         "[mlflow]\n"
         "default_permission = READ\n"
-        f"auth_cache_ttl_seconds = {AUTH_CACHE_SECONDS}\n"
+        f"auth_cache_ttl_seconds = {cache_seconds}\n"
         f"database_uri = {database_uri}\n"
         f"admin_username = {admin}\n"
         f"admin_password = {password}\n"

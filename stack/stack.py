@@ -28,6 +28,7 @@ from pathlib import Path
 from stack import credentials, processes
 from stack.postgres import Cluster, PostgresError, ready
 from stack.services import (
+    AUTH_CACHE_SECONDS,
     DATABASES,
     HOST,
     MLFLOW,
@@ -51,11 +52,18 @@ class StackError(RuntimeError):
 
 class Stack:
     """The stack in ``root``. ``ports`` (postgres, prefect, mlflow) apply when the stack is
-    first made; they are kept in its env file from then on."""
+    first made; they are kept in its env file from then on. ``auth_cache_seconds``: how long
+    MLflow keeps a verified password (`stack.services.AUTH_CACHE_SECONDS`)."""
 
-    def __init__(self, root: Path, ports: dict[str, int] | None = None) -> None:
+    def __init__(
+        self,
+        root: Path,
+        ports: dict[str, int] | None = None,
+        auth_cache_seconds: int = AUTH_CACHE_SECONDS,
+    ) -> None:
         self.root = Path(root).absolute()  # the servers run in other directories
         self._ports = dict(ports or {})
+        self.auth_cache_seconds = auth_cache_seconds
         self.env_file = self.root / "stack.env"
         self.client_file = self.root / "client.env"
         self.logs = self.root / "logs"
@@ -203,7 +211,12 @@ class Stack:
         )
         credentials.write_private(
             self.auth_config_path,
-            auth_config(database, values["MLFLOW_ADMIN_USERNAME"], values["MLFLOW_ADMIN_PASSWORD"]),
+            auth_config(
+                database,
+                values["MLFLOW_ADMIN_USERNAME"],
+                values["MLFLOW_ADMIN_PASSWORD"],
+                self.auth_cache_seconds,
+            ),
         )
         for service in SERVERS:
             self._spawn(service, values)
