@@ -78,6 +78,7 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
                 "preset": "smoke",
                 "epochs": 1,
                 "runs_root": str(tmp_path / "runs"),
+                "gate": {"test_size": 40},  # the gate's size is not what this tests
             }
         }
         first = run_deployment("retrain/retrain", parameters=params, timeout=0)

@@ -303,7 +303,7 @@ def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> No
         return json.loads(lines[-1]) if lines else {}
 
     run("setup", "race-model", "7")
-    start = time.time() + 20  # past both racers' imports
+    start = time.time() + 12  # past both racers' imports
     racers = [
         subprocess.Popen(
             [*racer, "race", name, str(first), "3", "race-model", "7", str(start)],
