@@ -41,7 +41,6 @@ from pathlib import Path
 from typing import Any
 
 from gc_lib.system.host import host_description
-from schemas import metrics as M
 from stack import Stack
 from stack.credentials import read_env
 
@@ -167,14 +166,11 @@ def trainings(
 
 
 def _points(run_dir: Path, env: dict[str, str]) -> list[int] | None:
-    """The epochs of the run's failure-rate history in MLflow (None: the run has no manifest)."""
+    """The epochs of the run's failure-rate history in MLflow (`tasks.tracking.logged_epochs`;
+    None: the run has no manifest)."""
     check = (
-        "import json\n"
-        "from mlflow import MlflowClient\n"
-        "from gc_lib.results.run_store import RunStore\n"
-        f"run = RunStore({str(run_dir)!r}).read_manifest().mlflow_run_id\n"
-        f"h = MlflowClient().get_metric_history(run, {M.FAILURE_RATE!r})\n"
-        "print(json.dumps(sorted(m.step for m in h)))\n"
+        "import json\nfrom tasks.tracking import logged_epochs\n"
+        f"print(json.dumps(logged_epochs({str(run_dir)!r})[0]))\n"
     )
     done = subprocess.run([sys.executable, "-c", check], env=env, capture_output=True, text=True)
     return json.loads(done.stdout.strip().splitlines()[-1]) if done.returncode == 0 else None

@@ -402,3 +402,13 @@ class ModelUriError(ValueError):
 
 def finish_run(run_id: str, status: str = "FINISHED") -> None:
     client().set_terminated(run_id, status=status)
+
+
+def logged_epochs(run_dir: str | Path) -> tuple[list[int], str]:
+    """The epochs whose test failure rate the run's MLflow run holds (each as often as it was
+    logged, sorted), and that run's status: what a fault or load check compares with the run
+    directory's committed epochs."""
+    run_id = RunStore(run_dir).read_manifest().mlflow_run_id
+    mlflow_client = client()
+    history = mlflow_client.get_metric_history(run_id, M.FAILURE_RATE)
+    return sorted(m.step for m in history), mlflow_client.get_run(run_id).info.status

@@ -335,6 +335,20 @@ def _committed(run_dir: Path) -> int:
         return 0  # not written yet, or being replaced
 
 
+def _logged(run_dir: Path, env: dict[str, str]) -> tuple[list[int], str]:
+    """`tasks.tracking.logged_epochs` as a client of the stack sees it."""
+    check = (
+        "import json\nfrom tasks.tracking import logged_epochs\n"
+        f"print(json.dumps(logged_epochs({str(run_dir)!r})))\n"
+    )
+    checked = subprocess.run(
+        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert checked.returncode == 0, checked.stderr[-2000:]
+    steps, status = json.loads(checked.stdout.strip().splitlines()[-1])
+    return steps, status
+
+
 def _kill(stack_: Stack, name: str) -> None:
     """SIGKILL a service and every process of its session (MLflow's server workers), or
     PostgreSQL's postmaster (its backends leave with it)."""
@@ -377,19 +391,7 @@ def test_a_run_goes_on_by_itself_through_each_server_killed(stack) -> None:
     finally:
         if training.poll() is None:
             os.killpg(training.pid, 9)
-    check = (
-        "from mlflow import MlflowClient\n"
-        "from gc_lib.results.run_store import RunStore\n"
-        f"run = RunStore({str(run_dir)!r}).read_manifest().mlflow_run_id\n"
-        f"h = MlflowClient().get_metric_history(run, {M.FAILURE_RATE!r})\n"
-        "print(sorted(m.step for m in h), MlflowClient().get_run(run).info.status)\n"
-    )
-    checked = subprocess.run(
-        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert checked.stdout.split() == ["[1,", "2,", "3,", "4,", "5]", "FINISHED"], checked.stderr[
-        -2000:
-    ]
+    assert _logged(run_dir, env) == ([1, 2, 3, 4, 5], "FINISHED")
 
 
 @needs_postgres
@@ -434,17 +436,7 @@ def test_a_server_away_longer_than_the_retries_ends_the_run_in_one_line_and_resu
         env=env, capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert resumed.returncode == 0, resumed.stderr[-3000:]
-    check = (
-        "from mlflow import MlflowClient\n"
-        "from gc_lib.results.run_store import RunStore\n"
-        f"run = RunStore({str(run_dir)!r}).read_manifest().mlflow_run_id\n"
-        f"h = MlflowClient().get_metric_history(run, {M.FAILURE_RATE!r})\n"
-        "print(sorted(m.step for m in h), MlflowClient().get_run(run).info.status)\n"
-    )
-    checked = subprocess.run(
-        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert checked.stdout.split() == ["[1,", "2,", "3]", "FINISHED"], checked.stderr[-2000:]
+    assert _logged(run_dir, env) == ([1, 2, 3], "FINISHED")
 
 
 def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
