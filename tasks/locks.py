@@ -127,8 +127,9 @@ def _server_lock(limit: str) -> Iterator[None]:
 
 def _acquire(client: SyncPrefectClient, limit: str) -> UUID:
     """The lease of the limit's one slot, asked for again every 0.05-0.3 s while another holds
-    it. (Prefect's own `concurrency` waits as long as the server's Retry-After says, which grows
-    with every refusal to up to 30 s: two writers of five archive versions each took 142 s.)"""
+    it. (Prefect's own `concurrency` waits as long as the server's Retry-After says, which the
+    server lets grow with every refusal, up to 30 s; the locks here are held for a second or
+    two.)"""
     from prefect.exceptions import PrefectHTTPStatusError
 
     deadline = time.monotonic() + WAIT_SECONDS
