@@ -66,9 +66,11 @@ def init(directory: StackDir = Path(".stack")) -> None:
     from stack.compose import write_compose_files
 
     try:
-        values = Stack(directory).credentials()
+        stack = Stack(directory)
+        values = stack.credentials()
     except StackError as error:
         raise fail(str(error)) from None
+    stack.write_client_file(values)
     written = write_compose_files(values, directory / "compose")
     out.print(
         f"wrote {directory / 'stack.env'}, {directory / 'client.env'} and {len(written)} files "

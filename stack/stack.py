@@ -87,10 +87,13 @@ class Stack:
         if values != existing:
             self._make_root()
             credentials.write_private(self.env_file, credentials.render_env(values))
+        return values
+
+    def write_client_file(self, values: dict[str, str]) -> None:
+        """``client.env`` (0600) from the stack's values: what clients source."""
         client = credentials.render_env(credentials.client_values(values))
         if not self.client_file.exists() or self.client_file.read_text() != client:
             credentials.write_private(self.client_file, client)
-        return values
 
     def _make_root(self) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -191,6 +194,7 @@ class Stack:
     def up(self, report: Callable[[str], None] = print) -> dict[str, str]:
         """Start whatever is not running yet, in dependency order; the env file's values."""
         values = self.credentials()
+        self.write_client_file(values)
         for service in SERVICES.values():
             if not self._healthy(service):
                 self._check_port(service)

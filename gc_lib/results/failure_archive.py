@@ -40,10 +40,6 @@ def run_failures(store: RunStore) -> list[ArchiveEntry]:
     return entries
 
 
-def _same_run(source: str, run_dir: str) -> bool:
-    return Path(source).resolve() == Path(run_dir).resolve()
-
-
 def gate_scenarios(
     archive: FailureArchive, policies: Sequence[tuple[str | None, int]]
 ) -> tuple[list[Genome], int]:
@@ -57,11 +53,12 @@ def gate_scenarios(
         policies: (run directory, epoch) of each policy (run directory None: unknown, nothing
             of it left out).
     """
-    own = [(run_dir, epoch) for run_dir, epoch in policies if run_dir is not None]
+    own = [(Path(run_dir).resolve(), epoch) for run_dir, epoch in policies if run_dir is not None]
 
     def of_a_policy(entry: ArchiveEntry) -> bool:
         return entry.kind == "test" and any(
-            entry.epoch == epoch and _same_run(entry.source, run_dir) for run_dir, epoch in own
+            entry.epoch == epoch and Path(entry.source).resolve() == run_dir
+            for run_dir, epoch in own
         )
 
     played = [entry.scenario for entry in archive.entries if not of_a_policy(entry)]
