@@ -85,13 +85,18 @@ def start_cli(
 
 
 def invoke_cli(
-    *args: str, cwd: Path, tracking: Path | None = None, columns: int = 200
+    *args: str,
+    cwd: Path,
+    tracking: Path | None = None,
+    columns: int = 200,
+    env: dict[str, str] | None = None,
 ) -> Invocation:
     """``gcurriculum ARGS`` as `run_cli` runs it (``cwd``, the store ``tracking`` or the
-    command's own default, ``columns`` wide), in this process. An exception the app lets
-    through ends as it would a process: exit status 1, its traceback on stderr."""
+    command's own default, ``columns`` wide, and the variables ``env`` on top), in this
+    process. An exception the app lets through ends as it would a process: exit status 1, its
+    traceback on stderr."""
     tracking_uri = None if tracking is None else f"sqlite:///{tracking}"
-    values = {"MLFLOW_TRACKING_URI": tracking_uri, "COLUMNS": str(columns)}
+    values = {"MLFLOW_TRACKING_URI": tracking_uri, "COLUMNS": str(columns), **(env or {})}
     with environment(values), contextlib.chdir(cwd):
         result = CliRunner().invoke(app, list(args))
     stderr = result.stderr

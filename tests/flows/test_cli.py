@@ -24,6 +24,7 @@ from schemas import Genome
 from schemas.presets import build_config
 from schemas.results import CurriculumRetest
 from tests.cli import Invocation, invoke_cli, run_cli
+from tests.fixtures import prepared_store
 from tests.records import write_record
 
 
@@ -247,7 +248,7 @@ def test_bad_model_uri_is_reported_in_one_line_and_writes_nothing(tmp_path) -> N
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("trained")
-    os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{root / 'mlflow.db'}"
+    os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{prepared_store(root / 'mlflow.db', root)}"
     cwd = os.getcwd()
     os.chdir(root)
     try:

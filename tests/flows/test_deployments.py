@@ -16,6 +16,7 @@ from flows.deployments import training_deployment
 from schemas.config import RunConfig
 from schemas.presets import build_config
 from tests.cli import invoke_cli, prefect_server_env
+from tests.fixtures import prepared_store
 
 
 def test_deployment_parameters_round_trip_and_schedule() -> None:
@@ -32,15 +33,18 @@ def test_deployment_parameters_round_trip_and_schedule() -> None:
 
 def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: Path) -> None:
     """``prefect deploy --all`` against the test server, a process worker, two retrain runs
-    started through the API: the second waits for the first (concurrency limit 1)."""
+    started through the API: the second waits while the first runs (concurrency limit 1);
+    once seen waiting it is cancelled (that it starts after the first ends is Prefect's
+    doing, a smoke retrain of CPU time that would show nothing of ours)."""
     from prefect import get_client
     from prefect.deployments import run_deployment
+    from prefect.states import Cancelled
 
     root = Path(__file__).resolve().parents[2]
     env = {
         **os.environ,
         **prefect_server_env(),
-        "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}",
+        "MLFLOW_TRACKING_URI": f"sqlite:///{prepared_store(tmp_path / 'mlflow.db', tmp_path)}",
         "PREFECT_WORKER_QUERY_SECONDS": "1",  # the worker polls each second, not each 10
     }
     prefect = [sys.executable, "-m", "prefect"]
@@ -84,15 +88,18 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         first = run_deployment("retrain/retrain", parameters=params, timeout=0)
         second = run_deployment("retrain/retrain", parameters=params, timeout=0)
         seen: set[tuple[str, str]] = set()
+        waiting = {("Running", "AwaitingConcurrencySlot"), ("AwaitingConcurrencySlot", "Running")}
         with get_client(sync_client=True) as client:
-            for _ in range(450):  # up to 15 min: a loaded 2-core machine, two smoke retrains
+            for _ in range(450):  # up to 15 min: a loaded 2-core machine, a smoke retrain
                 a, b = (client.read_flow_run(r.id).state for r in (first, second))
                 seen.add((a.name, b.name))
+                if (a.name, b.name) in waiting:  # the waiting one goes no further
+                    idle = second if b.name == "AwaitingConcurrencySlot" else first
+                    client.set_flow_run_state(idle.id, Cancelled(), force=True)
                 if a.is_final() and b.is_final():
                     break
-                time.sleep(2)
-        assert (a.name, b.name) == ("Completed", "Completed"), seen
-        waiting = {("Running", "AwaitingConcurrencySlot"), ("AwaitingConcurrencySlot", "Running")}
+                time.sleep(1)
+        assert sorted([a.name, b.name]) == ["Cancelled", "Completed"], seen
         assert seen & waiting  # one waited while the other ran
         assert not any(x == y == "Running" for x, y in seen)
     finally:
@@ -106,7 +113,8 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
     name = "gcurriculum-lunar-lander-gc"
     assert str(client.get_model_version_by_alias(name, "champion").version) == "1"
     assert "bootstrapped" in client.get_model_version(name, "1").tags
-    assert [client.get_model_version(name, v).tags["gate"] for v in ("2", "3")] == ["rejected"] * 2
+    assert client.get_model_version(name, "2").tags["gate"] == "rejected"
+    assert len(client.search_model_versions(f"name = '{name}'")) == 2  # the cancelled one made none
 
 
 def test_retrain_deployment_waits_its_turn_and_keeps_its_time_zone() -> None:

@@ -29,6 +29,7 @@ from schemas.results import RunHandle, RunManifest, without_timings
 from tasks.stages import EvaluationPart, evaluation_part_task, evaluation_rows
 from tests.agent_state import same_weights
 from tests.cli import invoke_cli, start_cli
+from tests.fixtures import prepared_store
 
 SET = ["ga.consumption=generation", "ga.curriculum_size=20"]  # the GA breeds
 OVERRIDES = {"epochs": 3, "ga.consumption": "generation", "ga.curriculum_size": 20}
@@ -52,7 +53,7 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The config trained on one process (its own MLflow store)."""
     root = tmp_path_factory.mktemp("sequential")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{root / 'mlflow.db'}")
+        patch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{prepared_store(root / 'mlflow.db', root)}")
         genetic_curriculum(_config(), str(root / "run"), False, cores=1)
     return root / "run"
 
@@ -140,6 +141,7 @@ def test_a_killed_run_takes_its_evaluating_worker_with_it(reference: Path, tmp_p
     spawn does by default would run it again, training a second run inside the worker.)"""
     command = ["train", "--preset", "smoke", "--seed", "0", "--epochs", "3", "--no-register"]
     command += ["--run-dir", "run", *(arg for item in SET for arg in ("--set", item))]
+    prepared_store(tmp_path / "mlflow.db", tmp_path)
     process = start_cli(*command, cwd=tmp_path, env={"GCURRICULUM_CORES": "2"})
     assert process.stderr is not None
     lines = []

@@ -25,6 +25,7 @@ from schemas.presets import build_config
 from tasks import registry
 from tasks.tracking import load_registered_policy, tracking_uri
 from tests.cli import prefect_server_env
+from tests.fixtures import prepared_store
 
 ENVIRONMENTS = {
     "Pendulum-v1": ({"kind": "return_below", "threshold": -400.0}, 2),
@@ -107,7 +108,8 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     (package / "__init__.py").write_text("")
     shutil.copy(Path(tests.envs.gusty.__file__), package / "windy.py")
     script = Path(sys.executable).parent / "gcurriculum"
-    tracking = {"MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}"}
+    store = prepared_store(tmp_path / "mlflow.db", tmp_path)
+    tracking = {"MLFLOW_TRACKING_URI": f"sqlite:///{store}"}
     env = {**os.environ, **tracking, **prefect_server_env()}  # not an ephemeral server of its own
     env.pop("PYTHONPATH", None)
 

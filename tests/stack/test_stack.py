@@ -360,65 +360,35 @@ def _kill(stack_: Stack, name: str) -> None:
 
 
 @needs_postgres
-def test_a_run_goes_on_by_itself_through_each_server_killed(stack) -> None:
-    """A 5-epoch smoke training on the stack: the MLflow server SIGKILLed once epoch 1 is
-    committed, PostgreSQL once epoch 2 is and the Prefect server once epoch 3 is, each brought
-    back by `stack up` 3 s later. The run finishes by itself (the MLflow client retries refused
-    connections and the 503 the server answers while its database is down; Prefect's client
-    retries its API), and every epoch is in MLflow exactly once (docs/faults.md)."""
-    stack_, _, tmp_path = stack
-    env = _client_env(stack_, tmp_path / "faults-home")
-    run_dir = tmp_path / "faults" / "run"
-    log = tmp_path / "faults.log"
-    (tmp_path / "faults").mkdir()
-    training = _start(
-        [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--epochs", "5",
-         "--run-dir", str(run_dir), "--no-register"],
-        {**env, "COLUMNS": "200"}, log,
-    )  # fmt: skip
-    try:
-        for epoch, service in ((1, "mlflow"), (2, "postgres"), (3, "prefect")):
-            deadline = time.monotonic() + 600
-            while _committed(run_dir) < epoch and training.poll() is None:
-                assert time.monotonic() < deadline, log.read_text()[-3000:]
-                time.sleep(0.2)
-            assert training.poll() is None, log.read_text()[-3000:]
-            _kill(stack_, service)
-            time.sleep(3)
-            assert not stack_.status()[service]
-            stack_.up(report=lambda line: None)
-        assert training.wait(timeout=900) == 0, log.read_text()[-3000:]
-    finally:
-        if training.poll() is None:
-            os.killpg(training.pid, 9)
-    assert _logged(run_dir, env) == ([1, 2, 3, 4, 5], "FINISHED")
-
-
-@needs_postgres
-def test_a_server_away_longer_than_the_retries_ends_the_run_in_one_line_and_resume_finishes_it(
+def test_a_run_stops_in_one_line_past_its_retries_and_resumed_goes_on_through_each_server_killed(
     stack,
 ) -> None:
-    """With MLflow's client retrying nothing (MLFLOW_HTTP_REQUEST_MAX_RETRIES=0, an outage
-    longer than its retries in a few seconds) and the MLflow server killed after epoch 1: the
-    run stops with one line naming the resume command; once `stack up` has brought the server
-    back, that command finishes it, every epoch in MLflow once."""
+    """A 6-epoch smoke training on the stack, in two acts (docs/faults.md).
+
+    An outage longer than the retries: with MLflow's client retrying nothing
+    (MLFLOW_HTTP_REQUEST_MAX_RETRIES=0, such an outage in seconds) and the MLflow server
+    SIGKILLed once epoch 1 is committed, the run stops with one line naming the resume
+    command. Faults the retries cover: once `stack up` has brought the server back, that
+    command resumes the run with the client's default retries while the MLflow server is
+    SIGKILLed once the next epoch is committed, PostgreSQL once the one after is and the
+    Prefect server once the third is, each brought back by `stack up` 3 s later; the run
+    finishes by itself (the MLflow client retries refused connections and the 503 the server
+    answers while its database is down; Prefect's client retries its API), and every epoch is
+    in MLflow exactly once."""
     stack_, _, tmp_path = stack
-    env = {**_client_env(stack_, tmp_path / "outage-home"), "COLUMNS": "200"}
-    run_dir = tmp_path / "outage" / "run"
-    (tmp_path / "outage").mkdir()
-    log = tmp_path / "outage.log"
+    env = {**_client_env(stack_, tmp_path / "faults-home"), "COLUMNS": "200"}
+    run_dir = tmp_path / "faults" / "run"
+    (tmp_path / "faults").mkdir()
+    log = tmp_path / "faults.log"
     no_retries = {**env, "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"}
     training = subprocess.Popen(
-        [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--epochs", "3",
+        [sys.executable, "-m", "gcurriculum", "train", "--preset", "smoke", "--epochs", "6",
          "--run-dir", str(run_dir), "--no-register"],
         env=no_retries, stdout=subprocess.DEVNULL, stderr=log.open("w"),
         start_new_session=True,
     )  # fmt: skip
     try:
-        deadline = time.monotonic() + 600
-        while _committed(run_dir) < 1 and training.poll() is None:
-            assert time.monotonic() < deadline, log.read_text()[-3000:]
-            time.sleep(0.2)
+        _wait_for_epoch(run_dir, 1, training, log)
         _kill(stack_, "mlflow")
         assert training.wait(timeout=600) == 1, log.read_text()[-3000:]
     finally:
@@ -430,13 +400,34 @@ def test_a_server_away_longer_than_the_retries_ends_the_run_in_one_line_and_resu
     assert last.startswith("error: mlflow: ") and last.endswith(
         f"the committed epochs are kept in {run_dir}; continue with `gcurriculum resume {run_dir}`"
     ), last
+    stopped_at = _committed(run_dir)
+    assert stopped_at in (1, 2)  # epoch 2's commit may come before its logging fails
     stack_.up(report=lambda line: None)
-    resumed = subprocess.run(
+    resumed = _start(
         [sys.executable, "-m", "gcurriculum", "resume", str(run_dir), "--no-register"],
-        env=env, capture_output=True, text=True, timeout=900,
+        env, tmp_path / "resumed.log",
     )  # fmt: skip
-    assert resumed.returncode == 0, resumed.stderr[-3000:]
-    assert _logged(run_dir, env) == ([1, 2, 3], "FINISHED")
+    try:
+        for after, service in enumerate(("mlflow", "postgres", "prefect"), start=1):
+            _wait_for_epoch(run_dir, stopped_at + after, resumed, tmp_path / "resumed.log")
+            _kill(stack_, service)
+            time.sleep(3)
+            assert not stack_.status()[service]
+            stack_.up(report=lambda line: None)
+        assert resumed.wait(timeout=900) == 0, (tmp_path / "resumed.log").read_text()[-3000:]
+    finally:
+        if resumed.poll() is None:
+            os.killpg(resumed.pid, 9)
+    assert _logged(run_dir, env) == ([1, 2, 3, 4, 5, 6], "FINISHED")
+
+
+def _wait_for_epoch(run_dir: Path, epoch: int, process: subprocess.Popen, log: Path) -> None:
+    """Until ``process``'s run has committed ``epoch`` (it must still be running then)."""
+    deadline = time.monotonic() + 600
+    while _committed(run_dir) < epoch and process.poll() is None:
+        assert time.monotonic() < deadline, log.read_text()[-3000:]
+        time.sleep(0.2)
+    assert process.poll() is None, log.read_text()[-3000:]
 
 
 def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
@@ -528,18 +519,23 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
         spec = tmp_path / "grid.toml"
         spec.write_text(
             'benchmark = "lunar-lander"\npreset = "smoke"\nmethods = ["base", "gc"]\n'
-            "[overrides]\nepochs = 2\n"
+            "[overrides]\nepochs = 1\n"
         )
         _wait_for_workers(address, 2)
         _record_task_arguments(address)
         # the stack's admin is refused in one line: a cluster's tasks get the credentials
+        # (this and the blind worker's refusal below in this process: either comes before
+        # any run, and a process costs 10-15 s of imports)
+        runner_env = {key: env[key] for key in env if key.startswith("MLFLOW_")}
         as_admin = {
-            **env,
+            **runner_env,
             "MLFLOW_TRACKING_USERNAME": values["MLFLOW_ADMIN_USERNAME"],
             "MLFLOW_TRACKING_PASSWORD": values["MLFLOW_ADMIN_PASSWORD"],
         }
-        admin = _compare(["--spec", str(spec), "--dir", "as-admin", "--address", address],
-                         as_admin, tmp_path)  # fmt: skip
+        admin = invoke_cli(
+            "compare", "--spec", str(spec), "--dir", "as-admin", "--address", address,
+            cwd=tmp_path, env=as_admin,
+        )  # fmt: skip
         assert admin.returncode == 2 and admin.stderr.strip().startswith(
             "error: address: MLFLOW_TRACKING_USERNAME gcurriculum is an admin of"
         ), admin.stderr[-2000:]
@@ -596,11 +592,10 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
             )
         )
         _wait_for_workers(address, 3)
-        refused = _compare(
-            ["--spec", str(spec), "--dir", str(blind_dir / "grid"), "--address", address],
-            env,
-            tmp_path,
-        )
+        refused = invoke_cli(
+            "compare", "--spec", str(spec), "--dir", str(blind_dir / "grid"), "--address",
+            address, cwd=tmp_path, env=runner_env,
+        )  # fmt: skip
         assert refused.returncode != 0
         assert "cannot see" in refused.stderr and "a filesystem all workers share" in refused.stderr
     finally:
