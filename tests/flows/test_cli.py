@@ -171,15 +171,10 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(
     assert set(tmp_path.iterdir()) == before  # no mlflow.db, no runs/, nothing
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["train", "--method", "magic"], "method: unknown method 'magic'"),
-        (["train", "--set", "init_from=/nonexistent/dir"], "init_from: no policy.zip in"),
-    ],
-)
-def test_bad_input_from_the_installed_command_is_one_line(tmp_path, args, message) -> None:
-    """The same in a real process of the console entry point: exit code 2, one line."""
+def test_bad_input_from_the_installed_command_is_one_line(tmp_path) -> None:
+    """The same in a real process of the console entry point: exit code 2, one line (one
+    input: the messages are the in-process test's; a process costs 10-15 s of imports)."""
+    args, message = ["train", "--set", "init_from=/nonexistent/dir"], "init_from: no policy.zip"
     result = _process(*args, cwd=tmp_path)
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]

@@ -24,7 +24,7 @@ from schemas.config import CompareConfig, FailureSpec
 from schemas.presets import build_config
 from tasks import registry
 from tasks.tracking import load_registered_policy, tracking_uri
-from tests.cli import prefect_server_env
+from tests.cli import invoke_cli, prefect_server_env
 from tests.fixtures import prepared_store
 
 ENVIRONMENTS = {
@@ -137,12 +137,19 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     # the registered model knows its environment, failure predicate and step budget
     model = "models:/gcurriculum-my_envs.windy-Gusty-v0-gc/1"
     result = json.loads(cli("evaluate", "--model-uri", model, "--episodes", "8", "--json").stdout)
-    checkpoint = json.loads(
-        cli("evaluate", "--checkpoint", "run", "--episodes", "8", "--json").stdout
+    # the checkpoint and a replay in this process (a process costs 10-15 s of imports): the
+    # module is found from the working directory there too
+    checkpoint = invoke_cli(
+        "evaluate", "--checkpoint", "run", "--episodes", "8", "--json", cwd=tmp_path, env=tracking
     )
-    assert result == checkpoint and result["episodes"] == 8
+    assert checkpoint.returncode == 0, checkpoint.stderr[-2000:]
+    assert result == json.loads(checkpoint.stdout) and result["episodes"] == 8
     assert set(result["outcomes"]) <= {"out_of_range", "timeout"}
-    cli("replay", "run/epochs/0001/curriculum.json", "--index", "0", "--model-uri", model)
+    replayed = invoke_cli(
+        "replay", "run/epochs/0001/curriculum.json", "--index", "0", "--model-uri", model,
+        cwd=tmp_path, env=tracking,
+    )  # fmt: skip
+    assert replayed.returncode == 0, replayed.stderr[-2000:]
 
 
 def test_every_genome_method_runs_on_a_stock_environment(mlflow_store: Path) -> None:

@@ -23,6 +23,7 @@ import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
+import dask.config
 import pytest
 import yaml
 
@@ -662,21 +663,21 @@ def _tables(directory: Path) -> str:
 def test_a_cluster_on_another_machine_without_tls_or_with_loopback_servers_is_refused(
     tmp_path,
 ) -> None:
-    """Refused from the address and the settings alone: 10.1.2.3 is never contacted."""
+    """Refused from the address and the settings alone: 10.1.2.3 is never contacted. (In this
+    process: each refusal comes before any run or server is touched; Dask's TLS settings as
+    `dask.config.set` gives them, which is what Dask makes of its DASK_* variables.)"""
     env = {
-        **os.environ,
         "MLFLOW_TRACKING_URI": "http://127.0.0.1:5000",
         "PREFECT_API_URL": "http://127.0.0.1:4200/api",
-        "COLUMNS": "200",
     }
     for name in ("ca.pem", "cert.pem", "key.pem"):
         (tmp_path / name).write_text("-----BEGIN-----\n")
     tls = {
-        "DASK_DISTRIBUTED__COMM__TLS__CA_FILE": str(tmp_path / "ca.pem"),
-        "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT": str(tmp_path / "cert.pem"),
-        "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY": str(tmp_path / "key.pem"),
+        "distributed.comm.tls.ca-file": str(tmp_path / "ca.pem"),
+        "distributed.comm.tls.client.cert": str(tmp_path / "cert.pem"),
+        "distributed.comm.tls.client.key": str(tmp_path / "key.pem"),
     }
-    for address, extra, message in (
+    for address, settings, message in (
         (
             "tcp://10.1.2.3:8786",
             {},
@@ -690,10 +691,8 @@ def test_a_cluster_on_another_machine_without_tls_or_with_loopback_servers_is_re
             "another machine, but MLFLOW_TRACKING_URI is http://127.0.0.1:5000, a loopback address",
         ),
     ):
-        result = subprocess.run(
-            [sys.executable, "-m", "gcurriculum", "compare", "--address", address],
-            cwd=tmp_path, env={**env, **extra}, capture_output=True, text=True, timeout=300,
-        )  # fmt: skip
+        with dask.config.set(settings):
+            result = invoke_cli("compare", "--address", address, cwd=tmp_path, env=env)
         assert result.returncode == 2, result.stderr
         assert result.stderr.strip().startswith(message), result.stderr
 

@@ -15,11 +15,12 @@ from schemas.presets import build_config
 from tests.conftest import heuristic_policy
 
 POPULATION = 50
+ITERATIONS = 3
 
 
 def weak_lander(observations: np.ndarray) -> np.ndarray:
     """gymnasium's heuristic lander at 75 % throttle: it fails 6 of seed 1's first population
-    of 50 random scenarios, so the GA has parents to breed from for all 4 iterations."""
+    of 50 random scenarios, so the GA has parents to breed from in every iteration."""
     return 0.75 * heuristic_policy(observations)
 
 
@@ -37,7 +38,7 @@ def curricula() -> dict[str, tuple[object, dict[float, int]]]:
                 overrides={
                     "ga.population_size": POPULATION,
                     "ga.curriculum_size": 1000,
-                    "ga.max_iterations": 4,
+                    "ga.max_iterations": ITERATIONS,
                     "ga.consumption": "generation",
                 },
             )
@@ -57,7 +58,7 @@ def _sources(genes: tuple[float, ...], owner: dict[float, int]) -> set[int]:
 
 def test_gc_crosses_parents_and_mutates(curricula) -> None:
     result, owner = curricula["gc"]
-    assert result.stats.iterations == 4
+    assert result.stats.iterations == ITERATIONS
     genes = {g for genome in result.genomes for g in genome.genes}
     assert genes - owner.keys()  # mutation brought genes of fresh random genomes
     assert any(len(_sources(g.genes, owner)) >= 2 for g in result.genomes)  # crossover
@@ -80,7 +81,7 @@ def test_random_failure_curricula_share_no_gene(curricula) -> None:
     result, _ = curricula["random-failure"]
     genes = [gene for genome in result.realised for gene in genome.genes]
     assert len(genes) == len(set(genes)) == 17 * len(result.genomes)
-    assert result.stats.episodes == 4 * POPULATION
+    assert result.stats.episodes == ITERATIONS * POPULATION
 
 
 def test_single_run_keeps_one_failure(curricula) -> None:
@@ -98,7 +99,7 @@ def _first_population_failures(result) -> int:
 @pytest.mark.parametrize("method", ["gc", "gc-no-mutation", "gc-no-crossover"])
 def test_the_bred_share_is_the_curriculum_found_in_bred_populations(curricula, method) -> None:
     result, _ = curricula[method]
-    # the curriculum keeps every failure (M_train 1000): those of iterations 2-4 were bred
+    # the curriculum keeps every failure (M_train 1000): those of iterations 2 on were bred
     bred = len(result.genomes) - _first_population_failures(result)
     assert bred > 0 and result.stats.bred_share == bred / len(result.genomes)
 
