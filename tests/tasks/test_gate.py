@@ -3,52 +3,32 @@ the archive."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
-import numpy as np
 import pytest
-import torch
-from stable_baselines3.common.vec_env import DummyVecEnv
 
-from gc_lib.benchmarks import make_env
 from gc_lib.results.run_store import RunStore
-from gc_lib.rl.agents import make_agent, save_checkpoint
 from gc_lib.rl.scenarios import gate_scenarios
 from schemas.archive import ArchiveEntry, FailureArchive
 from schemas.presets import build_config
 from schemas.promotion import GateConfig
-from tasks import registry, tracking
+from tasks import registry
 from tasks.promotion import evaluate_gate
-
-
-def _constant_td3(action: float, run_dir: Path, config) -> tuple[str, str]:
-    """A registered Hopper policy (SB3) that always applies ``action`` to every joint."""
-    model = make_agent(config.agent, DummyVecEnv([lambda: make_env("hopper")]), seed=0)
-    last = [m for m in model.actor.mu if isinstance(m, torch.nn.Linear)][-1]
-    with torch.no_grad():
-        last.weight.zero_()
-        last.bias.fill_(math.atanh(np.clip(action, -0.999, 0.999)))
-    directory = RunStore(run_dir).epoch_dir(0)
-    save_checkpoint(model, directory, with_buffer=False)
-    run_id = tracking.start_run(config, run_dir, ["test"], ["test host"])
-    obs = np.zeros((2, 11), dtype=np.float32)
-    uri = registry.log_policy_model(run_id, directory / "policy.zip", config, obs, epoch=0)
-    return run_id, uri.rsplit("/", 1)[1]
+from tests.tasks.policies import HOPPER_OBS, registered_constant_td3
 
 
 def test_the_gate_on_registered_policies(mlflow_store: Path) -> None:
     """Standing still keeps the payload up for 150 steps; full reverse torque drops it."""
     config = build_config("hopper", "smoke", method="gc", overrides={"agent.backend": "sb3"})
-    _, falls = _constant_td3(-1.0, mlflow_store / "falls", config)
-    _, stands = _constant_td3(0.0, mlflow_store / "stands", config)
+    _, falls = registered_constant_td3(-1.0, mlflow_store / "falls", config)
+    _, stands = registered_constant_td3(0.0, mlflow_store / "stands", config)
     name = "gcurriculum-hopper-gc"
     assert (
         registry.log_policy_model(  # idempotent: the same run and epoch, the same version
             registry.version_info(name, falls).run_id,
             RunStore(mlflow_store / "falls").policy_path(0),
             config,
-            np.zeros((2, 11), dtype=np.float32),
+            HOPPER_OBS,
             epoch=0,
         )
         == f"models:/{name}/{falls}"
