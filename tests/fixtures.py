@@ -4,6 +4,7 @@ tests start no server.)"""
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import sqlite3
@@ -20,16 +21,22 @@ SLOT_WAIT = {"PREFECT_SERVER_DEPLOYMENTS_CONCURRENCY_SLOT_WAIT_SECONDS": "1"}
 every 30 s, up to which the retrain deployment test's second run would idle after the first
 one ended)."""
 
-_TEMPLATE: list[Path] = []  # this process's migrated, empty store (made on first use)
+
+@functools.cache
+def _migrated_store() -> Path:
+    """This process's empty, migrated MLflow store (made on first use)."""
+    template = Path(tempfile.mkdtemp(prefix="gc-mlflow-template-")) / "mlflow.db"
+    MlflowClient(f"sqlite:///{template}").search_experiments()
+    return template
 
 
-def prepared_store(database: Path, cwd: Path | None = None) -> Path:
+def prepared_store(database: Path, cwd: Path) -> Path:
     """An empty MLflow SQLite store at ``database``, its schema already migrated: a copy of
     one this process made on first use. MLflow's migrations take 1.5-3 s a new store here, a
     copy 50 ms, and the suite makes about a hundred stores; how MLflow makes a new store is
     still tested (tests/tasks/test_tracking_store.py, and each process's first store). The
     copy's Default experiment keeps its artifacts where MLflow would have put them, under
-    ``cwd`` (default: the current directory) ``/mlruns/0``. An existing store is left alone.
+    ``cwd/mlruns/0``. An existing store is left alone.
 
     Args:
         database: the SQLite file to make.
@@ -37,13 +44,9 @@ def prepared_store(database: Path, cwd: Path | None = None) -> Path:
     """
     if database.exists():
         return database
-    if not _TEMPLATE:
-        template = Path(tempfile.mkdtemp(prefix="gc-mlflow-template-")) / "mlflow.db"
-        MlflowClient(f"sqlite:///{template}").search_experiments()
-        _TEMPLATE.append(template)
     database.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(_TEMPLATE[0], database)
-    artifacts = Path(cwd or Path.cwd()).resolve() / "mlruns" / "0"
+    shutil.copyfile(_migrated_store(), database)
+    artifacts = cwd.resolve() / "mlruns" / "0"
     with closing(sqlite3.connect(database)) as connection, connection:
         connection.execute(
             "UPDATE experiments SET artifact_location = ? WHERE experiment_id = 0",
