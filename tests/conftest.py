@@ -53,3 +53,13 @@ def lander_heuristic():
 @pytest.fixture
 def engines_off():
     return zero_policy
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The stack's tests first, in their order, the rest in theirs. pytest-xdist's worksteal
+    hands each worker a contiguous share of this list and a worker that runs dry takes the
+    tail of another's: tests at the front stay with the worker that began them. The stack
+    fixture is module-scoped, so a stack module split over two workers started a stack (and
+    its PostgreSQL, Prefect and MLflow servers) on each; its tests are also the longest, which
+    is where a schedule should begin."""
+    items.sort(key=lambda item: not item.nodeid.startswith("tests/stack/"))

@@ -29,9 +29,11 @@ from typing import Any
 import numpy as np
 from gymnasium.envs.box2d.lunar_lander import LunarLander, heuristic
 
+from gc_lib.benchmarks.row_policy import row_by_row
 from gc_lib.benchmarks.scenario_env import ActuatorFailure, ScenarioMixin
 
 
+@row_by_row
 def heuristic_actions(observations: np.ndarray) -> np.ndarray:
     """gymnasium's hand-written lander controller (continuous), batched: it lands about 98 % of
     stock scenarios, fewer once an engine fails. The benchmark's demonstrator

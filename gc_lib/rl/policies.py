@@ -13,7 +13,11 @@ LunarLander amplifies such a difference into another episode; at one fixed shape
 depends on the observation alone (other rows and their order change nothing, measured there).
 So a scenario plays the same in a GA population, in an evaluation, in a one-environment replay
 or its render, whatever else runs beside it. One shape is also one compilation of a jitted
-policy.
+policy. A policy that computes each row from that row alone, in plain Python or NumPy (a
+hand-written controller, marked with `gc_lib.benchmarks.row_policy.row_by_row`), has no such
+dependence: `act` calls it on the rows as given, where padding would only multiply its work (a
+128-row block for each step of a one-environment replay; ~10x the controller's calls in a GA's
+shrinking batches).
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from typing import Protocol
 import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
+
+from gc_lib.benchmarks.row_policy import is_row_by_row
 
 
 class Policy(Protocol):
@@ -37,7 +43,8 @@ POLICY_ROWS = 128
 
 def act(policy: Policy, observations: np.ndarray) -> np.ndarray:
     """``policy``'s actions for ``observations``, computed in blocks of `POLICY_ROWS` rows (a
-    short block padded with copies of its first row); one action per observation.
+    short block padded with copies of its first row), or in one call on the rows as given for
+    a `row_by_row` policy; one action per observation.
 
     Args:
         policy: the batch policy.
@@ -46,6 +53,8 @@ def act(policy: Policy, observations: np.ndarray) -> np.ndarray:
     rows = len(observations)
     if rows == 0:
         raise ValueError("act: no observations")
+    if is_row_by_row(policy):
+        return np.asarray(policy(observations))
     actions = []
     for start in range(0, rows, POLICY_ROWS):
         block = observations[start : start + POLICY_ROWS]

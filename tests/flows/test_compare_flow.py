@@ -16,7 +16,12 @@ from schemas.config import CompareConfig, Variant
 from tasks.tracking import tracking_uri
 
 
-def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> None:
+def test_compare_all_ablations_logs_tables_resumes_and_a_dask_cluster_gives_its_rows(
+    mlflow_store: Path,
+) -> None:
+    """Every method and a variant, serially: rows, MLflow runs, tables and figures, and a resume
+    that retrains nothing; then two of its rows on a local Dask cluster of 2 processes: the
+    same rows (one serial grid serves both checks)."""
     methods = list(METHODS)
     variant = Variant(
         label="gc-generation", method="gc", overrides={"ga.consumption": "generation"}
@@ -90,35 +95,20 @@ def test_compare_all_ablations_logs_tables_and_resumes(mlflow_store: Path) -> No
     assert [r.mlflow_run_id for r in again.runs] == [r.mlflow_run_id for r in summary.runs]
     assert [r.epochs for r in again.runs] == [r.epochs for r in summary.runs]
 
-
-def test_two_dask_workers_give_the_serial_table_and_a_failing_run_does_not_stop_it(
-    mlflow_store: Path,
-) -> None:
-    """The same grid on a local Dask cluster of 2 processes (through a local tracking server
-    over the SQLite store) and serially: the same rows. A run whose config cannot train fails
-    alone: the cluster's grid has one more row, which cannot train."""
-    spec = CompareConfig(
-        benchmark="lunar-lander",
-        methods=["base"],
-        variants=[
-            Variant(label="gc-generation", method="gc", overrides={"ga.consumption": "generation"})
-        ],
-        seeds=1,
-        preset="smoke",
-        overrides={"epochs": 1},
-    )
+    # two of the grid's rows again, on a local Dask cluster of 2 processes (through a local
+    # tracking server over the same SQLite store): the serial rows; a run whose config
+    # cannot train fails alone (the cluster's grid has one more row, which cannot train)
+    two_rows = spec.model_copy(update={"methods": ["base"]})
     bad = Variant(label="bad", method="gc", overrides={"init_from": "/no/such/dir"})
-    with_bad = spec.model_copy(update={"variants": [*spec.variants, bad]})
+    with_bad = two_rows.model_copy(update={"variants": [*two_rows.variants, bad]})
     parallel = compare_methods(with_bad, str(mlflow_store / "parallel"), workers=2)
-    serial = compare_methods(spec, str(mlflow_store / "serial"), workers=1)
     strip = lambda rows: [r.model_dump(exclude={"run_ids"}) for r in rows]  # noqa: E731
     assert [r.label for r in parallel.rows] == ["base", "gc-generation"]
-    assert strip(parallel.rows) == strip(serial.rows) and serial.failed == []
+    assert strip(parallel.rows) == strip([by_method["base"], by_method["gc-generation"]])
     assert len(parallel.failed) == 1 and parallel.failed[0].run_dir.endswith("bad-seed0")
     assert "init_from: no policy.zip in /no/such/dir" in parallel.failed[0].error
-    assert len({r.mlflow_run_id for r in parallel.runs + serial.runs}) == 4
-    client = MlflowClient(tracking_uri())  # the server wrote into the same SQLite store
-    for run in parallel.runs:
+    assert not {r.mlflow_run_id for r in parallel.runs} & {r.mlflow_run_id for r in summary.runs}
+    for run in parallel.runs:  # the server wrote into the same SQLite store
         assert client.get_run(run.mlflow_run_id).info.status == "FINISHED"
 
 

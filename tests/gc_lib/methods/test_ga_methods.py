@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gc_lib.benchmarks.row_policy import row_by_row
 from gc_lib.genome.seeding import stream
 from gc_lib.methods.registry import get_method
 from gc_lib.rl.interface import CurriculumRequest
@@ -18,6 +19,7 @@ POPULATION = 50
 ITERATIONS = 3
 
 
+@row_by_row
 def weak_lander(observations: np.ndarray) -> np.ndarray:
     """gymnasium's heuristic lander at 75 % throttle: it fails 6 of seed 1's first population
     of 50 random scenarios, so the GA has parents to breed from in every iteration."""

@@ -7,6 +7,8 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from gc_lib.benchmarks import make_env
+from gc_lib.benchmarks.lunar_lander import heuristic_actions
+from gc_lib.benchmarks.row_policy import is_row_by_row, row_by_row
 from gc_lib.rl.agents import make_agent
 from gc_lib.rl.policies import POLICY_ROWS, SB3Policy, act
 from gc_lib.rl.replay import replay_genome
@@ -88,6 +90,28 @@ def test_act_calls_the_policy_on_full_blocks_and_returns_a_row_per_observation()
     np.testing.assert_array_equal(act(doubling, rows[:1]), rows[:1] * 2)
     with pytest.raises(ValueError, match="no observations"):
         act(doubling, rows[:0])
+
+
+def test_a_row_by_row_policy_is_called_on_the_rows_as_given_and_plays_the_same() -> None:
+    """The hand-written lander (marked `row_by_row`) sees each step's active rows, unpadded,
+    and every episode ends as it does when called on padded blocks like a network."""
+    calls: list[int] = []
+
+    @row_by_row
+    def counting(observations: np.ndarray) -> np.ndarray:
+        calls.append(len(observations))
+        return heuristic_actions(observations)
+
+    def padded(observations: np.ndarray) -> np.ndarray:
+        return heuristic_actions(observations)
+
+    assert is_row_by_row(heuristic_actions) and not is_row_by_row(padded)
+    genomes = [ScenarioSampler("lunar-lander").genome(seed) for seed in range(12)]
+    with RolloutPool("lunar-lander", n_envs=5, max_episode_steps=150) as pool:
+        unpadded, blocks = pool.run(genomes, counting), pool.run(genomes, padded)
+    assert calls[0] == 5 and calls[-1] < 5 and max(calls) == 5
+    assert sum(calls) == sum(r.length for r in unpadded)
+    assert unpadded == blocks
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
