@@ -15,20 +15,15 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from gc_lib.system.ports import free_port
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def main() -> None:
@@ -47,7 +42,7 @@ def main() -> None:
                  method, "--set", "epochs=3", "--no-register"],
                 cwd=tmp, env=env, check=True, capture_output=True,
             )  # fmt: skip
-        port = _free_port()
+        port = free_port()
         server = subprocess.Popen(
             [str(Path(sys.executable).with_name("mlflow")), "server", "--backend-store-uri",
              store, "--host", "127.0.0.1", "--port", str(port)],

@@ -35,7 +35,6 @@ import argparse
 import json
 import os
 import shlex
-import socket
 import subprocess
 import sys
 import tempfile
@@ -48,6 +47,7 @@ from pathlib import Path
 from experiments.design import run_configs
 from experiments.store import ExperimentStore
 from gc_lib.results.run_store import RunStore
+from gc_lib.system.ports import free_port
 from schemas import metrics as M
 from schemas.config import CompareConfig
 
@@ -256,7 +256,7 @@ def independent(
 
 def idle_cpu(root: Path, job_execution: bool, seconds: float = 30.0) -> float:
     """CPU seconds an idle ``mlflow server`` (and its children) uses in ``seconds``."""
-    port = _free_port()
+    port = free_port()
     env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": str(job_execution).lower()}
     server = subprocess.Popen(
         [str(Path(sys.executable).with_name("mlflow")), "server", "--backend-store-uri",
@@ -316,12 +316,6 @@ def bare_training(steps: int = 20_000) -> float:
 
     alone = rates(1)[0]
     return sum(rates(2)) / 2 / alone
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def main() -> None:

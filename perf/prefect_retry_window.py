@@ -25,7 +25,6 @@ import argparse
 import json
 import os
 import shutil
-import socket
 import sys
 import tempfile
 import threading
@@ -34,15 +33,10 @@ from pathlib import Path
 from typing import Any
 
 from gc_lib.system.host import host_description
+from gc_lib.system.ports import free_port
 from stack import Stack
 from stack.credentials import read_env
 from stack.processes import recorded_pid
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def _kill_prefect(stack: Stack) -> None:
@@ -109,7 +103,7 @@ def main() -> None:
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="gc-prefect-retry-", dir="/tmp"))
     work.chmod(0o755)  # PostgreSQL, as the user postgres under root, passes through
-    ports = {"postgres": _free_port(), "prefect": _free_port(), "mlflow": _free_port()}
+    ports = {"postgres": free_port(), "prefect": free_port(), "mlflow": free_port()}
     stack = Stack(work / ".stack", ports)
     try:
         stack.up(report=lambda line: None)

@@ -28,7 +28,6 @@ import base64
 import json
 import os
 import shutil
-import socket
 import statistics
 import subprocess
 import sys
@@ -41,14 +40,9 @@ from pathlib import Path
 from typing import Any
 
 from gc_lib.system.host import host_description
+from gc_lib.system.ports import free_port
 from stack import Stack
 from stack.credentials import read_env
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def _request(url: str, auth: str, data: bytes | None) -> int:
@@ -183,7 +177,7 @@ def _client_env(stack: Stack) -> dict[str, str]:
 
 def measure(cache: int, args: argparse.Namespace, work: Path, with_trainings: bool) -> dict:
     root = work / f"stack-cache{cache}"
-    ports = {"postgres": _free_port(), "prefect": _free_port(), "mlflow": _free_port()}
+    ports = {"postgres": free_port(), "prefect": free_port(), "mlflow": free_port()}
     stack = Stack(root / ".stack", ports, auth_cache_seconds=cache)
     try:
         stack.up(report=lambda line: None)

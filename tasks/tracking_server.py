@@ -12,7 +12,6 @@ it), and stops it afterwards: every write goes through one server process.
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -21,16 +20,11 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from gc_lib.system.ports import free_port
 from tasks.tracking import ready_uri
 from tasks.tracking_store import is_sqlite
 
 STARTUP_SECONDS = 90
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def _wait_healthy(url: str, process: subprocess.Popen[bytes], log: Path) -> None:
@@ -58,7 +52,7 @@ def serving(log_dir: Path) -> Iterator[str]:
         return
     database = Path(uri.removeprefix("sqlite:///"))
     artifacts = database.parent / "mlruns"
-    port = _free_port()
+    port = free_port()
     log_dir.mkdir(parents=True, exist_ok=True)
     log = log_dir / "mlflow-server.log"
     command = [

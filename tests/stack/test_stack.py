@@ -27,6 +27,7 @@ import dask.config
 import pytest
 import yaml
 
+from gc_lib.system.ports import free_port
 from schemas import metrics as M
 from stack import Stack, StackError, processes
 from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
@@ -41,12 +42,6 @@ HAS_POSTGRES = bool(list(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))) or b
     shutil.which("pg_ctl")
 )
 needs_postgres = pytest.mark.skipif(not HAS_POSTGRES, reason="no PostgreSQL server binaries")
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def _json(url: str, auth: str) -> dict:
@@ -74,7 +69,7 @@ def stack() -> Iterator[tuple[Stack, dict[str, str], Path]]:
     # PostgreSQL runs as the user postgres when the tests run as root: a folder it can reach
     tmp_path = Path(tempfile.mkdtemp(prefix="gc-stack-", dir="/tmp"))
     tmp_path.chmod(0o755)
-    ports = {"postgres": _free_port(), "prefect": _free_port(), "mlflow": _free_port()}
+    ports = {"postgres": free_port(), "prefect": free_port(), "mlflow": free_port()}
     stack = Stack(tmp_path / ".stack", ports)
     try:
         values = stack.up(report=lambda line: None)
@@ -477,7 +472,7 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
     env["GCURRICULUM_PIN_CPU"] = "0"
     workers_env = {k: v for k, v in env.items() if not k.startswith(("MLFLOW_", "PREFECT_"))}
     workers_env["PYTHONPATH"] = str(ROOT)  # for tests.stack.task_arguments
-    scheduler_port = _free_port()
+    scheduler_port = free_port()
     address = f"tcp://127.0.0.1:{scheduler_port}"
     dask = [str(Path(sys.executable).with_name("dask"))]
     logs = tmp_path / "dask-logs"
@@ -704,7 +699,7 @@ def test_up_refuses_a_port_held_by_another_process_and_down_leaves_strangers_alo
         holder.bind(("127.0.0.1", 0))
         holder.listen()
         port = holder.getsockname()[1]
-        stack = Stack(tmp_path / ".stack", {"postgres": _free_port(), "prefect": port})
+        stack = Stack(tmp_path / ".stack", {"postgres": free_port(), "prefect": port})
         with pytest.raises(StackError, match=rf"^prefect: 127.0.0.1:{port} is in use by a process"):
             stack.up(report=lambda line: None)
     # a pid file whose PID now names another process (its start time differs)
