@@ -55,11 +55,26 @@ def engines_off():
     return zero_policy
 
 
+LONGEST_FIRST = (
+    "tests/stack/",
+    "tests/flows/test_compare_flow.py",
+    "tests/flows/test_kill_resume.py",
+    "tests/flows/test_deployments.py",
+)
+"""Where the collection begins: the stack's tests (406 s together in a fresh-clone run,
+2026-12-24), then the modules of the longest single tests (179, 116 and 59, 58 s)."""
+
+
+def _place(item: pytest.Item) -> int:
+    starts = [i for i, prefix in enumerate(LONGEST_FIRST) if item.nodeid.startswith(prefix)]
+    return starts[0] if starts else len(LONGEST_FIRST)
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The stack's tests first, in their order, the rest in theirs. pytest-xdist's worksteal
-    hands each worker a contiguous share of this list and a worker that runs dry takes the
-    tail of another's: tests at the front stay with the worker that began them. The stack
-    fixture is module-scoped, so a stack module split over two workers started a stack (and
-    its PostgreSQL, Prefect and MLflow servers) on each; its tests are also the longest, which
-    is where a schedule should begin."""
-    items.sort(key=lambda item: not item.nodeid.startswith("tests/stack/"))
+    """`LONGEST_FIRST` first, in its order, the rest in theirs. pytest-xdist's worksteal hands
+    each worker a contiguous share of this list and a worker that runs dry takes the tail of
+    another's: tests at the front stay with the worker that began them, and the schedule ends
+    on short tests, not with one worker alone in a long one. The stack fixture is
+    module-scoped, so a stack module split over two workers started a stack (and its
+    PostgreSQL, Prefect and MLflow servers) on each."""
+    items.sort(key=_place)

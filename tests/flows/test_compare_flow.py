@@ -107,7 +107,8 @@ def test_compare_all_ablations_logs_tables_resumes_and_a_dask_cluster_gives_its_
     assert strip(parallel.rows) == strip([by_method["base"], by_method["gc-generation"]])
     assert len(parallel.failed) == 1 and parallel.failed[0].run_dir.endswith("bad-seed0")
     assert "init_from: no policy.zip in /no/such/dir" in parallel.failed[0].error
-    assert not {r.mlflow_run_id for r in parallel.runs} & {r.mlflow_run_id for r in summary.runs}
+    cluster_ids = {r.mlflow_run_id for r in parallel.runs}
+    assert len(cluster_ids) == 2 and not cluster_ids & {r.mlflow_run_id for r in summary.runs}
     for run in parallel.runs:  # the server wrote into the same SQLite store
         assert client.get_run(run.mlflow_run_id).info.status == "FINISHED"
 
