@@ -66,8 +66,8 @@ LONGEST_FIRST = (
 
 
 def _place(item: pytest.Item) -> int:
-    starts = [i for i, prefix in enumerate(LONGEST_FIRST) if item.nodeid.startswith(prefix)]
-    return starts[0] if starts else len(LONGEST_FIRST)
+    found = (i for i, prefix in enumerate(LONGEST_FIRST) if item.nodeid.startswith(prefix))
+    return next(found, len(LONGEST_FIRST))
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
