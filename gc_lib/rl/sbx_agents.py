@@ -1,6 +1,6 @@
 """SBX's SAC and TD3 as this project trains them (imported by `gc_lib.rl.backends` on first use).
 
-Two changes to SBX's classes, neither to what they learn:
+Three changes to SBX's classes, none to what they learn:
 
 - SAC's stochastic ``predict`` (exploration while training, the learnability probe) is one
   compiled call that splits the policy's key and samples the squashed Gaussian, instead of
@@ -8,6 +8,9 @@ Two changes to SBX's classes, neither to what they learn:
 - ``set_random_seed`` also reseeds the policy's own JAX key (SBX reseeds only the
   algorithm's), so an epoch reseeded from ``(run seed, epoch)`` draws its exploration noise
   the same whether the run was resumed or not.
+- An agent made or loaded shares the static fields of its train states with the first
+  equivalent agent of the process (`gc_lib.rl.shared_traces`), so it reuses that agent's
+  traced update and policy functions instead of tracing them again.
 
 Only the algorithm classes are subclassed. A checkpoint records the policy's class, which stays
 SBX's, so a checkpoint written here loads with plain ``sbx.SAC.load`` (the registered MLflow
@@ -27,6 +30,8 @@ from typing import Any
 import jax
 import numpy as np
 import sbx
+
+from gc_lib.rl.shared_traces import share_traces
 
 if not os.environ.get("JAX_COMPILATION_CACHE_DIR"):
     jax.config.update(
@@ -49,6 +54,10 @@ def _reseed_policy(model: Any, seed: int | None) -> None:
 
 class SAC(sbx.SAC):
     """SBX's SAC with exploration as one compiled call."""
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        share_traces(self)
 
     def predict(
         self,
@@ -87,6 +96,10 @@ class SAC(sbx.SAC):
 
 class TD3(sbx.TD3):
     """SBX's TD3, its policy's key reseeded with the algorithm's."""
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        share_traces(self)
 
     def set_random_seed(self, seed: int | None = None) -> None:
         """SBX's ``set_random_seed``, and the policy's JAX keys from ``seed + 1``.
