@@ -57,21 +57,17 @@ class Invocation:
     stderr: str
 
 
-def start_cli(
-    *args: str, cwd: Path, own_server: bool = False, env: dict[str, str] | None = None
-) -> subprocess.Popen[str]:
+def start_cli(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.Popen[str]:
     """``gcurriculum ARGS`` started in its own process group (to kill it whole or alone), its
-    stderr piped as text, its MLflow store ``cwd/mlflow.db``: on the session's Prefect server,
-    or (``own_server``) on an ephemeral one it starts itself, as on a machine without a server.
+    stderr piped as text, its MLflow store ``cwd/mlflow.db``, on the session's Prefect server.
 
     Args:
         *args: the command line after ``gcurriculum``.
         cwd: where it runs.
-        own_server: its own ephemeral Prefect server instead of the session's.
         env: more environment variables.
     """
     variables = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{cwd / 'mlflow.db'}"}
-    variables.update({} if own_server else prefect_server_env())
+    variables.update(prefect_server_env())
     variables.update(env or {})
     return subprocess.Popen(
         [sys.executable, "-m", "gcurriculum", *args],

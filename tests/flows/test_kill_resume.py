@@ -4,9 +4,9 @@ A real training process (``gcurriculum train``) is killed with SIGKILL — its w
 group, as a container kill would — in the GA, in training, between training and the commit, at
 a random moment of evaluation and just after a commit (each moment on one of the two backends),
 then resumed each time, on the session's Prefect server. The same config trained straight
-through is the reference: sbx's in a process of its own on an ephemeral Prefect server, as on a
-fresh machine, sb3's in the test's process. Per-epoch records, the final policy and MLflow's
-metric history must agree, with exactly one point per metric per epoch.
+through, in the test's process, is the reference (a run's own ephemeral Prefect server, as on a
+fresh machine, is tests/flows/test_own_environment.py's). Per-epoch records, the final policy
+and MLflow's metric history must agree, with exactly one point per metric per epoch.
 """
 
 from __future__ import annotations
@@ -64,14 +64,10 @@ def test_sigkill_anywhere_then_resume_equals_an_uninterrupted_run(
     tmp_path: Path, backend: str
 ) -> None:
     args = [*ARGS, "--set", f"agent.backend={backend}"]
-    # the interrupted run on the session's server; the straight one as on a fresh machine, on
-    # a server of its own (sbx), or in this process (sb3)
+    # the interrupted run in processes on the session's server, the straight one in this one
     straight = ["train", *args, "--run-dir", "reference"]
-    if backend == "sbx":
-        assert start_cli(*straight, cwd=tmp_path, own_server=True).wait(timeout=600) == 0
-    else:
-        trained = invoke_cli(*straight, cwd=tmp_path, tracking=tmp_path / "mlflow.db")
-        assert trained.returncode == 0, trained.stderr
+    trained = invoke_cli(*straight, cwd=tmp_path, tracking=tmp_path / "mlflow.db")
+    assert trained.returncode == 0, trained.stderr
     rng = random.Random(0)
     # a random moment of epoch 1's evaluation, as long as it took in the reference run
     evaluation = RunStore(tmp_path / "reference").read_manifest().epochs[0].eval_seconds

@@ -7,8 +7,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sqlite3
 import subprocess
 import sys
+from contextlib import closing
 from pathlib import Path
 
 import pytest
@@ -24,7 +26,7 @@ from schemas.config import CompareConfig, FailureSpec
 from schemas.presets import build_config
 from tasks import registry
 from tasks.tracking import load_registered_policy, tracking_uri
-from tests.cli import invoke_cli, prefect_server_env
+from tests.cli import invoke_cli
 from tests.fixtures import prepared_store
 
 ENVIRONMENTS = {
@@ -102,7 +104,9 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     tmp_path: Path,
 ) -> None:
     """``gcurriculum train --env-id my_envs.windy:Gusty-v0`` from the directory holding
-    ``my_envs/`` (the installed script, whose sys.path does not hold the working directory)."""
+    ``my_envs/`` (the installed script, whose sys.path does not hold the working directory), as
+    on a fresh machine: no Prefect server but the ephemeral one the run starts itself, in a
+    Prefect home of its own."""
     package = tmp_path / "my_envs"
     package.mkdir()
     (package / "__init__.py").write_text("")
@@ -110,8 +114,9 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
     script = Path(sys.executable).parent / "gcurriculum"
     store = prepared_store(tmp_path / "mlflow.db", tmp_path)
     tracking = {"MLFLOW_TRACKING_URI": f"sqlite:///{store}"}
-    env = {**os.environ, **tracking, **prefect_server_env()}  # not an ephemeral server of its own
-    env.pop("PYTHONPATH", None)
+    env = {**os.environ, **tracking, "PREFECT_HOME": str(tmp_path / "prefect-home")}
+    for key in ("PYTHONPATH", "PREFECT_API_URL"):
+        env.pop(key, None)
 
     def cli(*args: str) -> subprocess.CompletedProcess[str]:
         result = subprocess.run(
@@ -131,6 +136,10 @@ def test_the_command_line_finds_an_environment_module_in_the_working_directory(
         "--run-dir",
         "run",
     )
+    # the run's flow is in the database of the server it started itself
+    with closing(sqlite3.connect(tmp_path / "prefect-home" / "prefect.db")) as db:
+        flows = [name for (name,) in db.execute("SELECT name FROM flow")]
+    assert flows == ["genetic-curriculum"], flows
     manifest = RunStore(tmp_path / "run").read_manifest()
     assert manifest.config.benchmark == "my_envs.windy:Gusty-v0"
     assert manifest.config.env.failure.key == "out_of_range" and len(manifest.epochs) == 1
