@@ -32,13 +32,15 @@ def test_deployment_parameters_round_trip_and_schedule() -> None:
 
 
 def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: Path) -> None:
-    """``prefect deploy --all`` against the test server, a process worker, two retrain runs
+    """``prefect deploy --all`` against the test server (Prefect's command line in this
+    process), a process worker, two retrain runs
     started through the API: the second waits while the first runs (concurrency limit 1);
     once seen waiting it is cancelled (that it starts after the first ends is Prefect's
     doing, a smoke retrain of CPU time that would show nothing of ours)."""
     from prefect import get_client
     from prefect.deployments import run_deployment
     from prefect.states import Cancelled
+    from prefect.testing.cli import invoke_and_assert
 
     root = Path(__file__).resolve().parents[2]
     env = {
@@ -48,9 +50,6 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         "PREFECT_WORKER_QUERY_SECONDS": "1",  # the worker polls each second, not each 10
     }
     prefect = [sys.executable, "-m", "prefect"]
-    run = lambda *a: subprocess.run(  # noqa: E731
-        [*prefect, *a], cwd=root, env=env, capture_output=True, text=True, timeout=300
-    )
     # the champion to re-train: one registered smoke run (bootstrapped by the first retrain)
     train = ["train", "--benchmark", "lunar-lander", "--preset", "smoke", "--epochs", "1"]
     champion = str(tmp_path / "champion")
@@ -58,9 +57,9 @@ def test_prefect_yaml_deploys_and_a_worker_runs_retrain_one_at_a_time(tmp_path: 
         *train, "--run-dir", champion, cwd=tmp_path, tracking=tmp_path / "mlflow.db"
     )
     assert trained.returncode == 0, trained.stdout + trained.stderr
-    assert run("work-pool", "create", "gcurriculum-process", "--type", "process").returncode == 0
-    deployed = run("--no-prompt", "deploy", "--all")
-    assert deployed.returncode == 0, deployed.stdout + deployed.stderr
+    # Prefect's own command line, in this process (a process costs 10-15 s of imports here)
+    invoke_and_assert(["work-pool", "create", "gcurriculum-process", "--type", "process"])
+    invoke_and_assert(["--no-prompt", "deploy", "--all"], temp_dir=str(root))
     with get_client(sync_client=True) as client:
         names = {d.name: d for d in client.read_deployments()}
         assert set(names) == {"train", "compare", "retrain"}

@@ -27,6 +27,7 @@ import dask.config
 import pytest
 import yaml
 
+from flows.cluster import environment
 from gc_lib.system.ports import free_port
 from schemas import metrics as M
 from stack import Stack, StackError, processes
@@ -244,39 +245,33 @@ def test_every_service_has_a_role_owning_only_its_database(stack) -> None:
 
 @needs_postgres
 def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack) -> None:
+    """``prefect deploy --name train`` and a run of it with the stack's client credentials,
+    as a user's shell with client.env sourced (Prefect's command line and client in this
+    process: a process costs 10-15 s of imports here); the stack's worker runs it into the
+    authenticated MLflow store."""
+    from mlflow import MlflowClient
+    from prefect.deployments import run_deployment
+    from prefect.settings import PREFECT_API_AUTH_STRING, PREFECT_API_URL, temporary_settings
+    from prefect.testing.cli import invoke_and_assert
+
     stack_, _, tmp_path = stack
-    env = _client_env(stack_, tmp_path / "client-home")
-    deployed = subprocess.run(
-        [sys.executable, "-m", "prefect", "--no-prompt", "deploy", "--name", "train"],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert deployed.returncode == 0, deployed.stdout + deployed.stderr
-    script = (
-        "import json\n"
-        "from prefect.deployments import run_deployment\n"
-        "r = run_deployment('train-preset/train', timeout=600, parameters={'preset': "
-        f"'smoke', 'overrides': {{'epochs': 1}}, 'runs_root': {str(tmp_path / 'runs')!r}}})\n"
-        "print(json.dumps({'state': r.state.name}))\n"
-    )
-    ran = subprocess.run(
-        [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True,
-        text=True, timeout=700,
-    )  # fmt: skip
-    assert ran.returncode == 0, ran.stderr[-2000:]
-    assert json.loads(ran.stdout.strip().splitlines()[-1])["state"] == "Completed"
-    check = (
-        "from mlflow import MlflowClient\n"
-        f"c = MlflowClient({env['MLFLOW_TRACKING_URI']!r})\n"
-        "e = c.get_experiment_by_name('gcurriculum-lunar-lander')\n"
-        "(r,) = c.search_runs([e.experiment_id])\n"
-        f"h = c.get_metric_history(r.info.run_id, {M.FAILURE_RATE!r})\n"
-        "v = c.search_model_versions(\"name = 'gcurriculum-lunar-lander-gc'\")\n"
-        "print(r.info.status, [m.step for m in h], [x.run_id == r.info.run_id for x in v])\n"
-    )
-    checked = subprocess.run(
-        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=120
-    )
-    assert checked.stdout.split() == ["FINISHED", "[1]", "[True]"], checked.stderr[-2000:]
+    client = read_env(stack_.client_file)
+    servers = {PREFECT_API_URL: client["PREFECT_API_URL"]}
+    servers[PREFECT_API_AUTH_STRING] = client["PREFECT_API_AUTH_STRING"]
+    mlflow_client = {key: value for key, value in client.items() if key.startswith("MLFLOW_")}
+    with temporary_settings(servers), environment(mlflow_client):
+        invoke_and_assert(["--no-prompt", "deploy", "--name", "train"], temp_dir=str(ROOT))
+        parameters = {"preset": "smoke", "overrides": {"epochs": 1}}
+        parameters["runs_root"] = str(tmp_path / "runs")
+        ran = run_deployment("train-preset/train", timeout=600, parameters=parameters)
+        assert ran.state is not None and ran.state.name == "Completed", ran.state
+        store = MlflowClient(client["MLFLOW_TRACKING_URI"])
+        experiment = store.get_experiment_by_name("gcurriculum-lunar-lander")
+        (run,) = store.search_runs([experiment.experiment_id])
+        history = store.get_metric_history(run.info.run_id, M.FAILURE_RATE)
+        versions = store.search_model_versions("name = 'gcurriculum-lunar-lander-gc'")
+    assert run.info.status == "FINISHED" and [m.step for m in history] == [1]
+    assert [version.run_id for version in versions] == [run.info.run_id]
 
 
 @needs_postgres
@@ -332,17 +327,12 @@ def _committed(run_dir: Path) -> int:
 
 
 def _logged(run_dir: Path, env: dict[str, str]) -> tuple[list[int], str]:
-    """`tasks.tracking.logged_epochs` as a client of the stack sees it."""
-    check = (
-        "import json\nfrom tasks.tracking import logged_epochs\n"
-        f"print(json.dumps(logged_epochs({str(run_dir)!r})))\n"
-    )
-    checked = subprocess.run(
-        [sys.executable, "-c", check], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert checked.returncode == 0, checked.stderr[-2000:]
-    steps, status = json.loads(checked.stdout.strip().splitlines()[-1])
-    return steps, status
+    """`tasks.tracking.logged_epochs` as a client of the stack sees it (``env``'s MLflow
+    endpoint and credentials, in this process)."""
+    from tasks.tracking import logged_epochs
+
+    with environment({key: value for key, value in env.items() if key.startswith("MLFLOW_")}):
+        return logged_epochs(run_dir)
 
 
 def _kill(stack_: Stack, name: str) -> None:
