@@ -5,13 +5,12 @@ training. Run ids are always passed explicitly (`MlflowClient`), never through M
 thread-local active run, so tasks on any thread or worker log to the right run.
 The tracking URI is ``MLFLOW_TRACKING_URI`` when set, else SQLite ``mlflow.db`` in the
 working directory (`tasks.tracking_store`); a new SQLite store is created by one process at a
-time (`ready_uri`).
+time (`tasks.tracking_client`).
 """
 
 from __future__ import annotations
 
 import json
-import logging
 import tempfile
 import time
 from collections.abc import Callable
@@ -33,32 +32,8 @@ from schemas.config import CompareConfig, RunConfig
 from schemas.naming import experiment_name
 from schemas.results import EpochRecord, FinalTest, RunManifest, WarmStart
 from schemas.stress import StressReport
-from tasks.locks import lock
-from tasks.tracking_store import is_sqlite, tracking_uri
-
-for _name in ("mlflow.store.db.utils", "alembic", "alembic.runtime.migration"):
-    logging.getLogger(_name).setLevel(logging.WARNING)
-
-
-_READY: set[str] = set()
-
-
-def ready_uri() -> str:
-    """The tracking URI, a SQLite store created (tables and migrations) first, by one process
-    at a time: two processes that open a new SQLite store at once race in MLflow's migrations
-    and one fails ("Online migration expected to match one row ... 0 found"), as when two
-    ``gcurriculum compare`` on one directory, or two ``train``, start together."""
-    uri = tracking_uri()
-    if is_sqlite(uri) and uri not in _READY:
-        with lock("sqlite-store"):
-            MlflowClient(tracking_uri=uri).search_experiments(max_results=1)
-        _READY.add(uri)
-    return uri
-
-
-def client() -> MlflowClient:
-    return MlflowClient(tracking_uri=ready_uri())
-
+from tasks.tracking_client import client
+from tasks.tracking_store import tracking_uri
 
 EXPERIMENT_KIND = ("mlflow.experimentKind", "custom_model_development")
 """Tells MLflow 3's UI that the experiment holds training runs: it opens on the runs table,

@@ -2,7 +2,7 @@
 
 Many processes writing one SQLite file directly wait on each other's write locks, and past
 SQLite's timeout fail with "database is locked" (a new store's creation, which raced too, is
-serialised by `tasks.tracking.ready_uri`). When a job fans out over more than one
+serialised by `tasks.tracking_client.ready_uri`). When a job fans out over more than one
 process and ``MLFLOW_TRACKING_URI`` is a SQLite database (the default ``mlflow.db``),
 `serving` starts ``mlflow server`` on 127.0.0.1 over that same database and artifact
 directory, points ``MLFLOW_TRACKING_URI`` at it (worker processes started afterwards inherit
@@ -21,7 +21,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from gc_lib.system.ports import free_port
-from tasks.tracking import ready_uri
+from tasks.tracking_client import ready_uri
 from tasks.tracking_store import is_sqlite
 
 STARTUP_SECONDS = 90

@@ -24,7 +24,7 @@ from schemas.archive import ArchiveEntry
 from tasks.archive_store import add_entries, load_archive
 from tasks.champion import move_champion
 from tasks.registry import CHAMPION, alias_version
-from tasks.tracking import client
+from tasks.tracking_client import client
 
 
 def setup(model: str, versions: int) -> None:

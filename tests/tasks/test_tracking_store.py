@@ -12,7 +12,7 @@ from pathlib import Path
 OPEN_AT_ONCE = """
 import os, sys, time
 from pathlib import Path
-from tasks.tracking import client
+from tasks.tracking_client import client
 root, name, attempts = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
 for attempt in range(attempts):  # a new store each time
     os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{root / f'mlflow-{attempt}.db'}"
