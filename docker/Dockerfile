@@ -18,6 +18,8 @@ COPY stack stack
 COPY experiments experiments
 RUN pip install --no-cache-dir ".[stack]"
 USER gcurriculum
+# the named volumes start as these folders, owned by the user (an absent one would be root's)
+RUN mkdir -p /home/gcurriculum/mlartifacts /home/gcurriculum/runs
 WORKDIR /home/gcurriculum
 ENTRYPOINT ["gcurriculum"]
 CMD ["--help"]

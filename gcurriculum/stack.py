@@ -1,5 +1,5 @@
-"""``gcurriculum stack up | down | status | init | compose | auth-config | runner-user``: the
-server stack."""
+"""``gcurriculum stack up | down | status | init | compose | auth-config | runner-user | exec``:
+the server stack."""
 
 from __future__ import annotations
 
@@ -129,3 +129,28 @@ def runner_user_command(
     except UserApiError as error:
         raise fail(str(error)) from None
     out.print(f"runner user {os.environ['MLFLOW_RUNNER_USERNAME']} {'made' if made else 'kept'}")
+
+
+@stack_app.command(
+    "exec", context_settings={"allow_interspersed_args": False, "ignore_unknown_options": True}
+)
+def exec_command(
+    command: Annotated[list[str], typer.Argument(help="The program and its arguments.")],
+    user: Annotated[
+        str | None, typer.Option(help="Run it as this user when started as root.")
+    ] = None,
+    secrets_dir: Annotated[
+        str, typer.Option(help="Where the secret files are mounted.")
+    ] = "/run/secrets",
+) -> None:
+    """Run a command with every X_FILE variable naming a file in the secrets folder turned into
+    X, the file's content (how the containers of docker/compose.yaml get their secrets), as
+    USER when started as root."""
+    from stack.secret_files import SecretFileError, run_with_secrets
+
+    try:
+        run_with_secrets(command, user, secrets_dir)
+    except SecretFileError as error:
+        raise fail(str(error)) from None
+    except OSError as error:
+        raise fail(f"command: cannot run {command[0]} ({error.strerror})") from None

@@ -1,14 +1,18 @@
 """docker/compose.yaml and the files it reads, generated from the stack's description
 (`stack.services`).
 
-Each service gets its own env file (``.stack/compose/<service>.env``, 0600, made by
-``gcurriculum stack init`` from the stack's credentials): only the values that service needs,
-already filled in. The MLflow container writes its basic-auth config (database URI and admin
-password, from its env file) into a 0600 file at start (``gcurriculum stack auth-config``),
-since MLflow reads the auth database's URI from a file only. The compose file itself holds no
-``${...}`` interpolation of a secret, so no command line, ``--env-file`` or shell variable can
-leave a password blank, and ``docker compose config`` shows each service its own values only.
-PostgreSQL's init script (docker/initdb.sh) makes one role per service from its env file.
+Each service gets its secrets as compose ``secrets:`` (files under ``/run/secrets/``, never in
+its environment, which ``docker inspect`` shows) and its other settings from an env file of its
+own (``.stack/compose/<service>.env``), naming each secret ``X`` by ``X_FILE``; both are made by
+``gcurriculum stack init`` from the stack's credentials (``.stack/compose/secrets/``, 0600).
+PostgreSQL's image reads ``POSTGRES_PASSWORD_FILE`` itself, and its entry command exports the
+role passwords docker/initdb.sh reads (it makes one role per service); this project's image
+starts each command as root through ``gcurriculum stack exec`` (`stack.secret_files`), which
+reads the files (a file secret keeps the host file's owner and mode 0600) and gives up root for
+the image's user. The MLflow container writes its basic-auth config (database URI and admin
+password) into a 0600 file at start (``gcurriculum stack auth-config``), since MLflow reads the
+auth database's URI from a file only. The compose file holds no ``${...}`` interpolation of a
+secret, so no command line, ``--env-file`` or shell variable can leave a password blank.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from stack import credentials
+from stack.secret_files import SECRETS_DIR, SUFFIX
 from stack.services import (
     DATABASES,
     HOST,
@@ -55,10 +60,11 @@ def postgres_environment(values: dict[str, str]) -> dict[str, str]:
     }
 
 
-def service_env_files(values: dict[str, str]) -> dict[str, str]:
-    """Each service's env file (its own values only, filled for the containers)."""
+def service_environments(values: dict[str, str]) -> dict[str, dict[str, str]]:
+    """What each service's processes need in their environment (its own values only, filled
+    for the containers), secrets and settings alike."""
     fill = {**IN_CONTAINER, **values}
-    files = {"postgres": credentials.render_env(postgres_environment(values))}
+    environments = {"postgres": postgres_environment(values)}
     for service in (*SERVERS, WORKER):
         environment = {k: v.format(**fill) for k, v in service.environment.items()}
         if service is MLFLOW:
@@ -68,7 +74,42 @@ def service_env_files(values: dict[str, str]) -> dict[str, str]:
                 f"@postgres:5432/{db.name}",
                 **{key: values[key] for key in RUNNER_MAKER_KEYS},
             }
-        files[service.name] = credentials.render_env(environment)
+        environments[service.name] = environment
+    return environments
+
+
+def secret_name(service: str, key: str) -> str:
+    """The compose secret that holds ``key`` of ``service`` (its file's name too)."""
+    return f"{service}_{key.lower()}"
+
+
+def service_secrets(values: dict[str, str]) -> dict[str, dict[str, str]]:
+    """Per service, its secrets by compose secret name (`secret_name`): the values of the keys
+    `credentials.is_secret` names."""
+    return {
+        service: {
+            secret_name(service, key): value
+            for key, value in environment.items()
+            if credentials.is_secret(key)
+        }
+        for service, environment in service_environments(values).items()
+    }
+
+
+def service_env_files(values: dict[str, str]) -> dict[str, str]:
+    """Each service's env file: its settings, and ``X_FILE`` naming the mounted file of each
+    secret ``X`` (no secret value)."""
+    files = {}
+    for service, environment in service_environments(values).items():
+        lines = {
+            (f"{key}{SUFFIX}" if credentials.is_secret(key) else key): (
+                f"{SECRETS_DIR}/{secret_name(service, key)}"
+                if credentials.is_secret(key)
+                else value
+            )
+            for key, value in environment.items()
+        }
+        files[service] = credentials.render_env(lines)
     return files
 
 
@@ -94,19 +135,60 @@ def auth_config_from_environment(environ: dict[str, str]) -> str:
 
 
 def write_compose_files(values: dict[str, str], directory: Path) -> list[Path]:
-    """Write every service's env file into ``directory`` (0600)."""
+    """Write every service's env file into ``directory`` and each secret into its file under
+    ``directory/secrets`` (all 0600).
+
+    Args:
+        values: the stack's credentials and settings (``stack.env``).
+        directory: ``.stack/compose``.
+    """
     written = []
     for name, text in service_env_files(values).items():
         path = directory / f"{name}.env"
         credentials.write_private(path, text)
         written.append(path)
+    for secrets in service_secrets(values).values():
+        for name, value in secrets.items():
+            path = directory / "secrets" / name
+            credentials.write_private(path, value + "\n")
+            written.append(path)
     return written
+
+
+def _secret_names() -> dict[str, list[str]]:
+    """Per service, the names of its compose secrets (which keys are secret does not depend on
+    the values: freshly generated ones stand in)."""
+    ports = {name: s.default_port for name, s in SERVICES.items() if s.default_port is not None}
+    secrets = service_secrets(credentials.generate({}, ports))
+    return {service: list(names) for service, names in secrets.items()}
+
+
+def _postgres_entrypoint(names: list[str]) -> list[str]:
+    """The image's own entry, after exporting the role passwords docker/initdb.sh reads from
+    their files (the image reads ``POSTGRES_PASSWORD_FILE`` itself)."""
+    exports = []
+    for db in DATABASES.values():
+        file_key = f"{db.password_key}{SUFFIX}"
+        assert secret_name("postgres", db.password_key) in names
+        exports.append(f'export {db.password_key}="$$(cat "$${file_key}")" && unset {file_key}')
+    return ["sh", "-c", " && ".join([*exports, "exec docker-entrypoint.sh postgres"])]
+
+
+IMAGE_USER = "gcurriculum"
+"""The user of docker/Dockerfile, whom ``stack exec`` becomes once the secrets are read."""
+
+
+def _as_image_user(command: list[str]) -> list[str]:
+    """``command`` as this project's image runs it: started as root, its secrets read from
+    their files, then as `IMAGE_USER` (its files in the user's home stay the user's)."""
+    return ["gcurriculum", "stack", "exec", "--user", IMAGE_USER, "--", *command]
 
 
 def _healthcheck(service: Service) -> dict[str, object]:
     if service is WORKER:
+        inspect = f"prefect work-pool inspect {WORK_POOL} > /dev/null"
         return {
-            "test": ["CMD-SHELL", f"prefect work-pool inspect {WORK_POOL} > /dev/null"],
+            "test": ["CMD", *_as_image_user(["sh", "-c", inspect])],
             "interval": "30s",
             "retries": 10,
         }
@@ -125,10 +207,13 @@ def _healthcheck(service: Service) -> dict[str, object]:
 def compose_document() -> dict[str, object]:
     """docker/compose.yaml (``tests`` check the committed file is current)."""
     env_dir = f"../{COMPOSE_DIR}"
+    names = _secret_names()
     services: dict[str, object] = {
         "postgres": {
             "image": "postgres:15",
+            "entrypoint": _postgres_entrypoint(names["postgres"]),
             "env_file": [f"{env_dir}/postgres.env"],
+            "secrets": names["postgres"],
             "volumes": [
                 "postgres:/var/lib/postgresql/data",
                 "./initdb.sh:/docker-entrypoint-initdb.d/initdb.sh:ro",
@@ -153,9 +238,11 @@ def compose_document() -> dict[str, object]:
         entry: dict[str, object] = {
             "build": {"context": "..", "dockerfile": "docker/Dockerfile"},
             "image": "genetic-curriculum:local",
+            "user": "root",  # until `stack exec` has read the secrets: then IMAGE_USER
             "entrypoint": [],
             "command": command,
             "env_file": [f"{env_dir}/{service.name}.env"],
+            "secrets": names[service.name],
             "depends_on": {d: {"condition": "service_healthy"} for d in service.depends_on},
             "healthcheck": _healthcheck(service),
             "restart": "unless-stopped",
@@ -173,16 +260,23 @@ def compose_document() -> dict[str, object]:
             entry["volumes"] = ["mlartifacts:/home/gcurriculum/mlartifacts"]
         if service is WORKER:
             entry["volumes"] = ["runs:/home/gcurriculum/runs"]
+        entry["command"] = _as_image_user(list(entry["command"]))  # type: ignore[call-overload]
         services[service.name] = entry
     return {
         "name": "genetic-curriculum",
         "services": services,
+        "secrets": {
+            name: {"file": f"{env_dir}/secrets/{name}"}
+            for service_names in names.values()
+            for name in service_names
+        },
         "volumes": {"postgres": {}, "mlartifacts": {}, "runs": {}},
     }
 
 
 def initdb_script() -> str:
-    """docker/initdb.sh: the service roles and their databases, from postgres.env's values
+    """docker/initdb.sh: the service roles and their databases, from the role passwords the
+    container's entry command exports from their secret files
     (the official image runs it once, as the superuser, on an empty data directory)."""
     lines = [
         "#!/bin/sh",
@@ -205,7 +299,8 @@ COMPOSE_HEADER = """\
 # GENERATED by `gcurriculum stack compose` from stack/services.py: edit that, not this.
 # The stack of `gcurriculum stack up`, in containers: PostgreSQL (a role per service), the
 # Prefect server (API auth) and the MLflow tracking server (basic auth) on it, and a process
-# worker. Ports on 127.0.0.1 only. Each service reads its own env file from ../.stack/compose/
-# (0600, only that service's secrets), made by `gcurriculum stack init`:
+# worker. Ports on 127.0.0.1 only. Each service gets its own secrets as files (compose secrets,
+# from ../.stack/compose/secrets/, 0600) and its settings from its own env file, naming each
+# secret X by X_FILE; `gcurriculum stack init` makes both:
 #   gcurriculum stack init && docker compose -f docker/compose.yaml up --build -d
 """

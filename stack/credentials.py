@@ -108,7 +108,9 @@ def render_env(values: dict[str, str]) -> str:
     return HEADER + "".join(f"{k}={v}\n" for k, v in values.items())
 
 
-SECRET_MARKERS = ("PASSWORD", "SECRET", "AUTH_STRING", "DATABASE_CONNECTION_URL", "STORE_URI")
+SECRET_MARKERS = (
+    "PASSWORD", "SECRET", "AUTH_STRING", "DATABASE_CONNECTION_URL", "DATABASE_URI", "STORE_URI"
+)  # fmt: skip
 
 
 def is_secret(key: str) -> bool:

@@ -34,6 +34,7 @@ from stack import Stack, StackError, processes
 from stack.compose import COMPOSE_HEADER, compose_document, initdb_script, write_compose_files
 from stack.credentials import CLIENT_KEYS, client_values, generate, is_secret, read_env
 from stack.processes import recorded_pid
+from stack.secret_files import resolved
 from stack.services import DATABASES, SERVICES
 from stack.users import UserApi, UserApiError, ensure_runner
 from tests.cli import invoke_cli
@@ -736,28 +737,51 @@ def _interpolate(value: str) -> str:
     return value.replace("\0", "$")
 
 
-def test_compose_renders_each_service_its_own_non_empty_secrets(tmp_path: Path) -> None:
+def _env_file(path: Path) -> dict[str, str]:
+    pairs = (line.partition("=") for line in path.read_text().splitlines())
+    return {key: value for key, _, value in pairs if key and not key.startswith("#")}
+
+
+def test_compose_gives_each_service_its_own_secrets_as_files_never_in_its_environment(
+    tmp_path: Path,
+) -> None:
     """The documented command (`stack init`, then compose with no --env-file and an empty
-    shell), rendered as compose would: every service's secrets are set, from its own file."""
+    shell), rendered as compose would: no secret is in a service's environment (what `docker
+    inspect` shows), each is a compose secret of that service alone, mounted where its
+    ``X_FILE`` says; read from those files (as `stack exec` and PostgreSQL's image do), every
+    service's secrets are set and its own."""
     values = Stack(tmp_path / ".stack").credentials()
-    write_compose_files(values, tmp_path / ".stack" / "compose")
+    compose_dir = tmp_path / ".stack" / "compose"
+    write_compose_files(values, compose_dir)
     compose = yaml.safe_load((ROOT / "docker" / "compose.yaml").read_text())
+    secret_values = {v for k, v in values.items() if is_secret(k)}
     rendered: dict[str, dict[str, str]] = {}
     for name, service in compose["services"].items():
-        environment: dict[str, str] = {}
-        for env_file in service["env_file"]:
-            path = tmp_path / ".stack" / "compose" / Path(env_file).name
-            assert env_file.startswith("../.stack/compose/")
-            assert path.stat().st_mode & 0o777 == 0o600
-            for line in path.read_text().splitlines():
-                if line and not line.startswith("#"):
-                    key, _, value = line.partition("=")
-                    environment[key] = value
+        (env_file,) = service["env_file"]
+        assert env_file == f"../.stack/compose/{name}.env"
+        path = compose_dir / f"{name}.env"
+        assert path.stat().st_mode & 0o777 == 0o600
+        assert not [v for v in secret_values if v in path.read_text()], name  # no secret
+        environment = {**_env_file(path)}
         for key, value in service.get("environment", {}).items():
             environment[key] = _interpolate(str(value))
-        for part in service.get("command", []):
+        for part in [*service.get("command", []), *service.get("entrypoint", [])]:
             assert "${" not in str(part)
-        rendered[name] = environment
+        # each X_FILE names a secret of this service's, mounted under /run/secrets
+        mounted = {}
+        for key, value in environment.items():
+            if key.endswith("_FILE"):
+                secret = value.removeprefix("/run/secrets/")
+                assert secret in service["secrets"], (name, key)
+                source = compose["secrets"][secret]["file"]
+                assert source == f"../.stack/compose/secrets/{secret}"
+                host = compose_dir / "secrets" / secret
+                assert host.stat().st_mode & 0o777 == 0o600
+                mounted[key] = str(host)
+        assert mounted, name  # every service has secrets
+        rendered[name] = resolved({**environment, **mounted}, str(compose_dir / "secrets"))
+    owners = [s for service in compose["services"].values() for s in service["secrets"]]
+    assert sorted(owners) == sorted(compose["secrets"])  # each secret goes to one service
     for name, environment in rendered.items():
         secrets = {k: v for k, v in environment.items() if is_secret(k)}
         assert secrets and all(secrets.values()), name  # none blank
@@ -778,6 +802,90 @@ def test_compose_renders_each_service_its_own_non_empty_secrets(tmp_path: Path) 
         assert "healthcheck" in service and service["restart"] == "unless-stopped", name
         for port in service.get("ports", []):
             assert port.startswith("127.0.0.1:"), (name, port)
+        if name != "postgres":  # this project's image: secrets read as root, then its user
+            assert service["user"] == "root"
+            entry = ["gcurriculum", "stack", "exec", "--user", "gcurriculum", "--"]
+            assert service["command"][:6] == entry, name
+
+
+def test_postgres_entry_exports_the_role_passwords_initdb_reads_from_their_files(
+    tmp_path: Path,
+) -> None:
+    """PostgreSQL's entry command, run by a real shell as compose hands it over (``$$`` a
+    dollar) with the image's own entry replaced by ``env``: docker/initdb.sh's role passwords
+    come from their files; the superuser's file is left to the image, which reads it."""
+    values = Stack(tmp_path / ".stack").credentials()
+    compose_dir = tmp_path / ".stack" / "compose"
+    write_compose_files(values, compose_dir)
+    compose = yaml.safe_load((ROOT / "docker" / "compose.yaml").read_text())
+    shell, flag, script = compose["services"]["postgres"]["entrypoint"]
+    assert script.endswith(" && exec docker-entrypoint.sh postgres")
+    script = script.replace("$$", "$").replace("docker-entrypoint.sh postgres", "env")
+    environment = _env_file(compose_dir / "postgres.env")
+    secrets = str(compose_dir / "secrets")
+    environment = {k: v.replace("/run/secrets", secrets) for k, v in environment.items()}
+    ran = subprocess.run(
+        [shell, flag, script], env=environment, capture_output=True, text=True, check=True
+    )
+    exported = dict(line.split("=", 1) for line in ran.stdout.splitlines() if "=" in line)
+    for db in DATABASES.values():
+        assert exported[db.password_key] == values[db.password_key]
+        assert f"{db.password_key}_FILE" not in exported
+    assert (
+        Path(exported["POSTGRES_PASSWORD_FILE"]).read_text().strip() == values["POSTGRES_PASSWORD"]
+    )
+    assert "POSTGRES_PASSWORD" not in exported
+    assert "$PREFECT_DB_PASSWORD" in initdb_script()
+
+
+def _stack_exec(*args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "gcurriculum", "stack", "exec", *args],
+        env=env, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+
+
+def test_stack_exec_reads_the_secret_files_then_gives_up_root(tmp_path: Path) -> None:
+    """`gcurriculum stack exec`, as this project's containers start: X from X_FILE for files
+    in the secrets folder only, the file unreadable once root is given up; a clash or an
+    unreadable file is one line, exit 2, and nothing runs."""
+    # a folder any user may enter (pytest's are its owner's alone): the file's mode decides
+    folder = Path(tempfile.mkdtemp(prefix="gc-secrets-", dir="/tmp"))
+    folder.chmod(0o755)
+    secrets = folder / "secrets"
+    secrets.mkdir(mode=0o755)
+    (secrets / "token").write_text("s3cret\n")
+    (secrets / "token").chmod(0o600)
+    other = tmp_path / "ca.pem"
+    base = {k: v for k, v in os.environ.items() if not k.endswith("_FILE")}
+    env = {**base, "TOKEN_FILE": str(secrets / "token"), "CA_FILE": str(other)}
+    show = (
+        'id -u; printf "%s\\n" "$TOKEN" "${TOKEN_FILE-unset}" "$CA_FILE"; '
+        f"[ -r {secrets / 'token'} ] && echo readable || echo unreadable"
+    )
+    user = ["--user", "nobody"] if os.geteuid() == 0 else []
+    touch = ["touch", str(tmp_path / "ran")]  # what a refused command would leave
+    try:
+        ran = _stack_exec("--secrets-dir", str(secrets), *user, "--", "sh", "-c", show, env=env)
+        clash = _stack_exec("--secrets-dir", str(secrets), "--", *touch, env={**env, "TOKEN": "x"})
+    finally:
+        shutil.rmtree(folder)
+    assert ran.returncode == 0, ran.stderr
+    uid, token, token_file, ca, readable = ran.stdout.split()
+    assert (token, token_file, ca) == ("s3cret", "unset", str(other))  # CA_FILE: not a secret
+    if user:  # root gave itself up: the secret's file is the host's 0600, root's alone
+        assert (uid, readable) == ("65534", "unreadable")
+    assert (clash.returncode, clash.stderr.strip()) == (
+        2,
+        "error: TOKEN_FILE: TOKEN is set too; give one of them",
+    )
+    missing = {**base, "GONE_FILE": str(secrets / "gone")}
+    gone = _stack_exec("--secrets-dir", str(secrets), "--", *touch, env=missing)
+    assert gone.returncode == 2
+    assert gone.stderr.strip() == (
+        f"error: GONE_FILE: cannot read {secrets / 'gone'} (No such file or directory)"
+    )
+    assert not (tmp_path / "ran").exists()
 
 
 def test_dockerfile_runs_as_a_user_and_dockerignore_keeps_state_out() -> None:
