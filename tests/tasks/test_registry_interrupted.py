@@ -7,10 +7,15 @@ the real MLflow client at the chosen request, on a real SQLite store: the store 
 requests before it wrote and nothing after, as after a SIGKILL at that point. (Unlike a
 SIGKILL, ``finally`` blocks run: the champion's lock is released on the way out, where a killed
 process's file lock is released by the kernel and a server lock by its lease running out,
-tests/tasks/test_locks.py.)"""
+tests/tasks/test_locks.py.) The last test kills a champion move for real, with SIGKILL."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -97,4 +102,42 @@ def test_a_champion_move_cut_short_leaves_the_champion_where_it_was(mlflow_store
     assert registry.alias_version(NAME, registry.CHAMPION).version == second
     assert registry.alias_version(NAME, registry.PREVIOUS).version == first
     assert not move_champion(NAME, first, first)
+    assert registry.alias_version(NAME, registry.CHAMPION).version == second
+
+
+KILLED_BETWEEN_ALIASES = """
+import os, signal, sys
+from mlflow import MlflowClient
+from tasks.champion import move_champion
+original = MlflowClient.set_registered_model_alias
+def then_killed(self, *args, **kwargs):
+    original(self, *args, **kwargs)
+    os.kill(os.getpid(), signal.SIGKILL)  # the store has the first alias, nothing after it
+MlflowClient.set_registered_model_alias = then_killed
+move_champion(sys.argv[1], sys.argv[2], sys.argv[3])
+"""
+
+
+def test_a_champion_move_sigkilled_between_its_aliases_frees_its_lock_at_once(
+    mlflow_store: Path,
+) -> None:
+    """A real SIGKILL where the move above died by an exception: a process moving the champion
+    is killed once its first alias request (previous-champion) is answered. The champion is
+    where it was, and the model's lock, which the kernel released with the process's file, is
+    free at once: the move made again completes without waiting."""
+    config = build_config("hopper", "smoke", method="gc", overrides={"agent.backend": "sb3"})
+    first = _register(*constant_td3(0.0, mlflow_store / "a", config), config).rsplit("/", 1)[1]
+    second = _register(*constant_td3(0.0, mlflow_store / "b", config), config).rsplit("/", 1)[1]
+    assert move_champion(NAME, first, None)
+    killed = subprocess.run(
+        [sys.executable, "-c", KILLED_BETWEEN_ALIASES, NAME, second, first],
+        env={**os.environ, "MLFLOW_TRACKING_URI": tracking.tracking_uri()},
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert killed.returncode == -signal.SIGKILL, killed.stderr[-2000:]
+    assert registry.alias_version(NAME, registry.CHAMPION).version == first
+    assert registry.alias_version(NAME, registry.PREVIOUS).version == first
+    started = time.monotonic()
+    assert move_champion(NAME, second, first)
+    assert time.monotonic() - started < 10  # no wait for a lock the dead process held
     assert registry.alias_version(NAME, registry.CHAMPION).version == second
