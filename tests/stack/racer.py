@@ -1,9 +1,9 @@
-"""Two processes racing on the stack (tests/stack/test_stack.py), and what the test reads back
-from the stack's servers, each a mode of this script (the client environment is the stack's):
+"""Two processes racing on the stack (tests/stack/test_stack.py), each this script (the
+client environment is the stack's), and what the test makes and reads back in its own process
+(`setup`: a model of VERSIONS versions, champion 1; `check`: the lunar-lander archive and the
+servers' locks):
 
-    python racer.py setup MODEL VERSIONS   # a model of VERSIONS versions, champion 1
     python racer.py race NAME FIRST ROUNDS MODEL LAST START
-    python racer.py check                  # the lunar-lander archive, the servers' locks
 
 ``race``: from time START on, rounds of one archive update (one entry, held-out scenarios
 FIRST..., ROUNDS of them) and one champion move one version up, a compare-and-swap from the
@@ -56,26 +56,17 @@ def race(name: str, first: int, rounds: int, model: str, last: int, start: float
     print(json.dumps({"moved_from": moves}))
 
 
-def check() -> None:
+def check() -> dict[str, object]:
     archive = load_archive("lunar-lander")
     with get_client(sync_client=True) as prefect:
         limits = [limit.name for limit in prefect.read_global_concurrency_limits(limit=100)]
-    print(
-        json.dumps(
-            {
-                "version": archive.version,
-                "sources": sorted(e.source for e in archive.entries),
-                "locks": sorted(n for n in limits if n.startswith("gcurriculum-lock-")),
-            }
-        )
-    )
+    return {
+        "version": archive.version,
+        "sources": sorted(e.source for e in archive.entries),
+        "locks": sorted(n for n in limits if n.startswith("gcurriculum-lock-")),
+    }
 
 
 if __name__ == "__main__":
-    mode, args = sys.argv[1], sys.argv[2:]
-    if mode == "setup":
-        setup(args[0], int(args[1]))
-    elif mode == "race":
-        race(args[0], int(args[1]), int(args[2]), args[3], int(args[4]), float(args[5]))
-    else:
-        check()
+    args = sys.argv[2:]
+    race(args[0], int(args[1]), int(args[2]), args[3], int(args[4]), float(args[5]))

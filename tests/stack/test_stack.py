@@ -9,6 +9,7 @@ rendered as compose would, giving every service its own, non-empty secrets."""
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import shutil
@@ -38,6 +39,7 @@ from stack.secret_files import resolved
 from stack.services import DATABASES, SERVICES
 from stack.users import UserApi, UserApiError, ensure_runner
 from tests.cli import invoke_cli
+from tests.stack import racer as racer_script
 
 ROOT = Path(__file__).resolve().parents[2]
 HAS_POSTGRES = bool(list(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))) or bool(
@@ -244,6 +246,21 @@ def test_every_service_has_a_role_owning_only_its_database(stack) -> None:
         assert superuser.stdout.strip() == "off"
 
 
+@contextlib.contextmanager
+def _as_client(stack_: Stack) -> Iterator[None]:
+    """This process as a client of the stack while the block runs (client.env's Prefect API
+    and MLflow endpoint and credentials), as a shell with it sourced: Prefect's and MLflow's
+    clients in this process (a process costs 10-15 s of imports here)."""
+    from prefect.settings import PREFECT_API_AUTH_STRING, PREFECT_API_URL, temporary_settings
+
+    client = read_env(stack_.client_file)
+    servers = {PREFECT_API_URL: client["PREFECT_API_URL"]}
+    servers[PREFECT_API_AUTH_STRING] = client["PREFECT_API_AUTH_STRING"]
+    mlflow_client = {key: value for key, value in client.items() if key.startswith("MLFLOW_")}
+    with temporary_settings(servers), environment(mlflow_client):
+        yield
+
+
 @needs_postgres
 def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack) -> None:
     """``prefect deploy --name train`` and a run of it with the stack's client credentials,
@@ -252,15 +269,11 @@ def test_a_deployment_runs_through_the_worker_into_the_authenticated_store(stack
     authenticated MLflow store."""
     from mlflow import MlflowClient
     from prefect.deployments import run_deployment
-    from prefect.settings import PREFECT_API_AUTH_STRING, PREFECT_API_URL, temporary_settings
     from prefect.testing.cli import invoke_and_assert
 
     stack_, _, tmp_path = stack
     client = read_env(stack_.client_file)
-    servers = {PREFECT_API_URL: client["PREFECT_API_URL"]}
-    servers[PREFECT_API_AUTH_STRING] = client["PREFECT_API_AUTH_STRING"]
-    mlflow_client = {key: value for key, value in client.items() if key.startswith("MLFLOW_")}
-    with temporary_settings(servers), environment(mlflow_client):
+    with _as_client(stack_):
         invoke_and_assert(["--no-prompt", "deploy", "--name", "train"], temp_dir=str(ROOT))
         parameters = {"preset": "smoke", "overrides": {"epochs": 1}}
         parameters["runs_root"] = str(tmp_path / "runs")
@@ -287,15 +300,8 @@ def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> No
     (tmp_path / "race-tmp").mkdir()
     racer = [sys.executable, str(ROOT / "tests" / "stack" / "racer.py")]
 
-    def run(*args: str) -> dict:
-        done = subprocess.run(
-            [*racer, *args], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
-        )
-        assert done.returncode == 0, done.stderr[-3000:]
-        lines = done.stdout.strip().splitlines()
-        return json.loads(lines[-1]) if lines else {}
-
-    run("setup", "race-model", "7")
+    with _as_client(stack_):  # the model the two racers move (in this process)
+        racer_script.setup("race-model", 7)
     start = time.time() + 12  # past both racers' imports
     racers = [
         subprocess.Popen(
@@ -312,7 +318,8 @@ def test_two_writers_racing_meet_at_a_lock_the_prefect_server_holds(stack) -> No
     assert [process.returncode for process in racers] == [0, 0], outputs[0][1][-2000:]
     moved = [json.loads(out.strip().splitlines()[-1])["moved_from"] for out, _ in outputs]
     assert sorted(moved[0] + moved[1]) == list(range(1, 7))  # each step once, none twice
-    found = run("check")
+    with _as_client(stack_):
+        found = racer_script.check()
     assert found["version"] == 6 and found["sources"] == ["a"] * 3 + ["b"] * 3
     assert len(found["locks"]) == 2  # the archive's and the model's champion's
     assert not list((tmp_path / "race-tmp").glob("gcurriculum-locks-*"))
