@@ -7,10 +7,9 @@ from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from gc_lib.results.reporting import save_figure
+from gc_lib.results.reporting import pyplot, save_figure
 from schemas.results import EvaluationResult, MethodResult, RunSummary, SeedEstimate
 
 
@@ -166,6 +165,7 @@ def comparison_curves(
     all environment steps (training + search), and against training steps on a scale linear
     below 1 % and logarithmic above (where converged policies differ: 0.5 % against 2 % is
     flat on a linear 0-100 axis)."""
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(17, 4.2))
     for i, label in enumerate(labels):
         color, marker = method_style(i)
@@ -198,7 +198,7 @@ def comparison_curves(
     )
     axes[2].yaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: f"{v:g}"))
     for ax in (axes[0], axes[2]):
-        ax.xaxis.set_major_formatter(_thousands)
+        ax.xaxis.set_major_formatter(plt.FuncFormatter(_thousands))
     axes[2].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return save_figure(fig, axes, path, title)
 
@@ -206,7 +206,6 @@ def comparison_curves(
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 
 
-@plt.FuncFormatter
 def _thousands(value: float, _position: int) -> str:
     """Axis ticks as 50k, 1.5M: long step counts overlap otherwise."""
     if abs(value) >= 1e6:
@@ -220,6 +219,6 @@ def method_style(index: int) -> tuple[tuple[float, ...], str]:
     The dark half of matplotlib's ``tab20`` first, then the light half, with a marker cycle
     of a different period so that no two of the first 20 methods share both.
     """
-    palette = plt.get_cmap("tab20").colors
+    palette = pyplot().get_cmap("tab20").colors
     order = [*range(0, 20, 2), *range(1, 20, 2)]
     return tuple(palette[order[index % 20]]), _MARKERS[index % len(_MARKERS)]

@@ -14,13 +14,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.manifold import TSNE
 
 from experiments.comparison import method_style
 from gc_lib.genome.distance import distance_matrix
-from gc_lib.results.reporting import save_figure
+from gc_lib.results.reporting import pyplot, save_figure
 from gc_lib.results.run_store import RunStore
 from schemas import Genome
 from schemas.results import RunSummary
@@ -47,6 +45,10 @@ def embed(genomes: Sequence[Genome], seed: int = 0) -> np.ndarray:
     """2-D tSNE coordinates of ``genomes`` by their pairwise genetic distance."""
     if len(genomes) < 3:
         raise ValueError(f"tSNE needs at least 3 scenarios, got {len(genomes)}")
+    # here, not at the top: scikit-learn's import (0.2 s) is paid by the comparisons that draw
+    # this map, not by every process that imports the tracking module
+    from sklearn.manifold import TSNE
+
     tsne = TSNE(
         n_components=2,
         metric="precomputed",
@@ -78,7 +80,7 @@ def curricula_tsne(
     back = list(background)
     points = back + [g for _, _, group in groups for g in group]
     xy = embed(points, seed)
-    fig, ax = plt.subplots(figsize=(7.5, 6.0))
+    fig, ax = pyplot().subplots(figsize=(7.5, 6.0))
     ax.scatter(*xy[: len(back)].T, s=8, color="0.8", label=f"test scenarios ({len(back)})")
     start = len(back)
     for index, label, group in groups:

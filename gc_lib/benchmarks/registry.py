@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -9,13 +10,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from gc_lib.benchmarks.bipedal_walker import (
-    BipedalWalkerHardcoreScenario,
-    BipedalWalkerSystemFailure,
-)
 from gc_lib.benchmarks.gym_env import GymScenarioEnv
-from gc_lib.benchmarks.lunar_lander import LunarLanderFailure, heuristic_actions
-from gc_lib.benchmarks.mujoco_payload import HopperPayload, WalkerPayload
+from gc_lib.benchmarks.lunar_lander import heuristic_actions
 from gc_lib.benchmarks.scenario_env import ScenarioMixin
 from schemas import BENCHMARK_IDS
 from schemas.benchmark import BuiltinBenchmark, is_builtin
@@ -31,10 +27,18 @@ class BenchmarkSpec:
 
     id: BuiltinBenchmark
     gym_id: str
-    env_class: type[gym.Env]
+    entry_point: str
+    """``module:Class`` of its environment, imported on first use (`env_class`): a run of one
+    benchmark does not import the others' simulators (MuJoCo's 0.3 s for a LunarLander run)."""
     algorithm: str
     """Base RL algorithm the paper pairs with it (``sac`` or ``td3``)."""
     failure_definition: str
+
+    @property
+    def env_class(self) -> type[gym.Env]:
+        """Its environment class."""
+        module, name = self.entry_point.split(":")
+        return getattr(importlib.import_module(module), name)
 
     def make(self, render_mode: str | None = None, **kwargs: Any) -> ScenarioMixin:
         """A bare environment instance (no gymnasium wrappers), for rollouts and training.
@@ -50,7 +54,7 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {
     "lunar-lander": BenchmarkSpec(
         id="lunar-lander",
         gym_id="gc/LunarLanderFailure-v0",
-        env_class=LunarLanderFailure,
+        entry_point="gc_lib.benchmarks.lunar_lander:LunarLanderFailure",
         algorithm="sac",
         failure_definition=(
             "the body touches the ground (crash), the lander leaves the screen sideways, or it "
@@ -60,7 +64,7 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {
     "bipedal-walker-hardcore": BenchmarkSpec(
         id="bipedal-walker-hardcore",
         gym_id="gc/BipedalWalkerHardcoreScenario-v0",
-        env_class=BipedalWalkerHardcoreScenario,
+        entry_point="gc_lib.benchmarks.bipedal_walker:BipedalWalkerHardcoreScenario",
         algorithm="sac",
         failure_definition=(
             "the hull touches the ground, the walker leaves the start backwards, or it has not "
@@ -70,21 +74,21 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {
     "bipedal-walker-system": BenchmarkSpec(
         id="bipedal-walker-system",
         gym_id="gc/BipedalWalkerSystemFailure-v0",
-        env_class=BipedalWalkerSystemFailure,
+        entry_point="gc_lib.benchmarks.bipedal_walker:BipedalWalkerSystemFailure",
         algorithm="sac",
         failure_definition="as bipedal-walker-hardcore, on the fixed course",
     ),
     "hopper": BenchmarkSpec(
         id="hopper",
         gym_id="gc/HopperPayload-v0",
-        env_class=HopperPayload,
+        entry_point="gc_lib.benchmarks.mujoco_payload:HopperPayload",
         algorithm="td3",
         failure_definition="the payload touches the ground within the step budget (1000 steps)",
     ),
     "walker": BenchmarkSpec(
         id="walker",
         gym_id="gc/WalkerPayload-v0",
-        env_class=WalkerPayload,
+        entry_point="gc_lib.benchmarks.mujoco_payload:WalkerPayload",
         algorithm="td3",
         failure_definition="the payload touches the ground within the step budget (1000 steps)",
     ),
@@ -93,10 +97,7 @@ assert set(BENCHMARKS) == set(BENCHMARK_IDS), "schemas.BenchmarkId and the regis
 
 for _spec in BENCHMARKS.values():
     if _spec.gym_id not in gym.registry:
-        gym.register(
-            id=_spec.gym_id,
-            entry_point=f"{_spec.env_class.__module__}:{_spec.env_class.__name__}",
-        )
+        gym.register(id=_spec.gym_id, entry_point=_spec.entry_point)
 
 
 def get_benchmark(benchmark: str) -> BenchmarkSpec:

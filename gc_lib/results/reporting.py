@@ -7,14 +7,28 @@ import io
 import textwrap
 from collections.abc import Sequence
 from pathlib import Path
-
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from schemas import metrics as M
 from schemas.results import EpochRecord
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+
+def pyplot() -> ModuleType:
+    """matplotlib's ``pyplot`` on the Agg backend (files, no display), imported here on first
+    use rather than at the top: the processes that draw nothing (a run's evaluation workers, a
+    killed or resumed run before its end, most commands) do not pay its 0.4 s of imports."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
 
 COLUMNS = (
     "epoch",
@@ -96,7 +110,7 @@ def training_curve(records: Sequence[EpochRecord], path: Path, title: str) -> Pa
     fail_se = [100 * r[M.FAILURE_RATE_STDERR] for r in rows]
     reward = [r[M.REWARD] for r in rows]
     reward_se = [r[M.REWARD_STDERR] for r in rows]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = pyplot().subplots(1, 3, figsize=(13, 3.6))
     axes[0].errorbar(epochs, fail, yerr=fail_se, marker="o", capsize=3)
     axes[0].set(xlabel="epoch", ylabel="test failure rate (%)", ylim=(0, 100))
     axes[1].errorbar(steps, fail, yerr=fail_se, marker="o", capsize=3)
@@ -107,7 +121,7 @@ def training_curve(records: Sequence[EpochRecord], path: Path, title: str) -> Pa
     return save_figure(fig, axes, path, title)
 
 
-def save_figure(fig: plt.Figure, axes: Sequence[plt.Axes], path: Path, title: str) -> Path:
+def save_figure(fig: Figure, axes: Sequence[Axes], path: Path, title: str) -> Path:
     """Grid on every axis, a title (wrapped to the figure's width), tight layout, written as
     PNG and closed.
 
@@ -124,5 +138,5 @@ def save_figure(fig: plt.Figure, axes: Sequence[plt.Axes], path: Path, title: st
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    pyplot().close(fig)
     return path
