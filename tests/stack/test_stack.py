@@ -430,27 +430,32 @@ def _start(command: list[str], env: dict[str, str], log: Path) -> subprocess.Pop
     )
 
 
-class _KillOnceCommitted(threading.Thread):
-    """Kill a service of the stack once any run under ``grid`` has committed an epoch, then
-    bring it back with `stack up` 3 s later (``killed_at``: when; ``error``: what failed)."""
+class _KillAsCommitted(threading.Thread):
+    """Kill the stack's services one by one as the runs under ``grid`` commit epochs: the
+    ``k``-th of ``services`` once the grid's runs have committed ``k`` epochs in all, each
+    brought back with `stack up` 3 s later (``killed``: which were killed, in order, and
+    ``killed_at`` when; ``error``: what failed)."""
 
-    def __init__(self, stack_: Stack, service: str, grid: Path) -> None:
+    def __init__(self, stack_: Stack, services: tuple[str, ...], grid: Path) -> None:
         super().__init__(daemon=True)
-        self.stack, self.service, self.grid = stack_, service, grid
-        self.killed_at: float | None = None
+        self.stack, self.services, self.grid = stack_, services, grid
+        self.killed: list[str] = []
+        self.killed_at: list[float] = []
         self.error: BaseException | None = None
 
     def run(self) -> None:
         try:
             deadline = time.monotonic() + 600
-            while not any(_committed(m.parent) for m in self.grid.glob("*/manifest.json")):
-                if time.monotonic() > deadline:
-                    return
-                time.sleep(0.2)
-            _kill(self.stack, self.service)
-            self.killed_at = time.monotonic()
-            time.sleep(3)
-            self.stack.up(report=lambda line: None)
+            for count, service in enumerate(self.services, start=1):
+                while sum(_committed(m.parent) for m in self.grid.glob("*/manifest.json")) < count:
+                    if time.monotonic() > deadline:
+                        return
+                    time.sleep(0.2)
+                _kill(self.stack, service)
+                self.killed.append(service)
+                self.killed_at.append(time.monotonic())
+                time.sleep(3)
+                self.stack.up(report=lambda line: None)
         except BaseException as error:  # reported by the test
             self.error = error
 
@@ -462,9 +467,10 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
     """``dask scheduler`` and two ``dask worker`` processes started on their own, the way a
     user's cluster runs; the runs report to the stack's servers with the endpoints and
     credentials the flow hands them (the runner's: an admin is refused), go on through the
-    MLflow server killed mid-grid, and give the tables of the same grid trained embedded (in
-    this process, on the test's Prefect server and a SQLite store). A worker that cannot see
-    the run directory is refused."""
+    MLflow server, PostgreSQL and the Prefect server each killed mid-grid (once the grid has
+    committed one, two and three of its four epochs) and brought back, and give the tables of
+    the same grid trained embedded (in this process, on the test's Prefect server and a SQLite
+    store). A worker that cannot see the run directory is refused."""
     stack_, values, tmp_path = stack
     env = _client_env(stack_, tmp_path / "client-home")
     env["GCURRICULUM_PIN_CPU"] = "0"
@@ -513,7 +519,7 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
         spec = tmp_path / "grid.toml"
         spec.write_text(
             'benchmark = "lunar-lander"\npreset = "smoke"\nmethods = ["base", "gc"]\n'
-            "[overrides]\nepochs = 1\n"
+            "[overrides]\nepochs = 2\n"
         )
         _wait_for_workers(address, 2)
         _record_task_arguments(address)
@@ -534,14 +540,17 @@ def test_compare_on_a_dask_cluster_of_separate_processes_gives_the_embedded_tabl
             "error: address: MLFLOW_TRACKING_USERNAME gcurriculum is an admin of"
         ), admin.stderr[-2000:]
         assert not (tmp_path / "as-admin").exists()
-        # the MLflow server SIGKILLed once a run has committed epoch 1, back 3 s later
-        killer = _KillOnceCommitted(stack_, "mlflow", tmp_path / "on-cluster")
+        # each server SIGKILLed as the grid commits its epochs, back 3 s later
+        services = ("mlflow", "postgres", "prefect")
+        killer = _KillAsCommitted(stack_, services, tmp_path / "on-cluster")
         killer.start()
         cluster = _compare(
             ["--spec", str(spec), "--dir", "on-cluster", "--address", address], env, tmp_path
         )
+        ended = time.monotonic()
         killer.join(timeout=300)
-        assert killer.killed_at is not None and killer.error is None, killer.error
+        assert killer.killed == list(services) and killer.error is None, killer.error
+        assert max(killer.killed_at) < ended  # every kill while the grid still ran
         assert cluster.returncode == 0, cluster.stderr[-3000:]
         assert _worker_secrets(address) == {}  # the tasks' credentials left with them
         given = _task_arguments(address)
