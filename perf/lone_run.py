@@ -37,6 +37,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from gc_lib.results.run_store import RunStore
 from gc_lib.system.host import host_description
 from gc_lib.system.threads import free_cpus, machine_cpus
 from schemas.results import without_timings
@@ -57,7 +58,7 @@ def _train(directory: Path, cores: int, args: argparse.Namespace) -> dict[str, A
     wall = time.perf_counter() - start
     if done.returncode != 0:
         sys.exit(f"cores {cores}: exit {done.returncode}\n{done.stderr[-3000:]}")
-    manifest = json.loads((directory / "run" / "manifest.json").read_text())
+    manifest = json.loads(RunStore(directory / "run").manifest_path.read_text())
     epochs = manifest["epochs"]
     phases = {
         "search": sum(e["ga"]["seconds"] for e in epochs),

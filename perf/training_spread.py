@@ -21,6 +21,8 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from gc_lib.results.run_store import RunStore
+
 
 def _cpu(host: str) -> str:
     return host.split(";")[0]
@@ -28,7 +30,7 @@ def _cpu(host: str) -> str:
 
 def _runs(root: Path, steps: int, arch: list[int]) -> list[dict[str, Any]]:
     runs = []
-    for path in sorted(root.rglob("manifest.json")):
+    for path in sorted(root.rglob(RunStore(root).manifest_path.name)):
         try:
             manifest = json.loads(path.read_text())
             config = manifest["config"]
