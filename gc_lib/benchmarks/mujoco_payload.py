@@ -99,10 +99,13 @@ def payload_model(stock_xml: Path, size: float) -> Path:
     )
     out_text = ET.tostring(root, encoding="unicode")
     digest = hashlib.sha1(out_text.encode()).hexdigest()[:12]
-    path = Path(tempfile.gettempdir()) / "gcurriculum" / f"{stock_xml.stem}_payload_{digest}.xml"
+    # a folder name that is no Python identifier: a folder called ``gcurriculum`` in the
+    # temporary directory would be imported by ``python -m gcurriculum`` started there
+    folder = Path(tempfile.gettempdir()) / "gcurriculum-models"
+    path = folder / f"{stock_xml.stem}_payload_{digest}.xml"
     if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{digest}.tmp")
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")  # a name of its own per writing process
         tmp.write_text(out_text)
         tmp.replace(path)
     return path

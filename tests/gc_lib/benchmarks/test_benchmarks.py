@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -160,6 +163,17 @@ def test_payload_is_in_the_model_with_its_mass(cls, size: float) -> None:
     payload = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")
     assert model.body_parentid[payload] == torso
     assert model.body_mass[payload] == pytest.approx(size * model.body_mass[torso] + 0.01, rel=1e-4)
+
+
+def test_the_payload_models_folder_cannot_shadow_the_package_for_python_m() -> None:
+    """The models are written once into a folder of the temporary directory; a folder there
+    called ``gcurriculum`` made ``python -m gcurriculum`` started in it import that folder (a
+    namespace package) instead of the installed package. The folder's name is no identifier."""
+    from gc_lib.benchmarks.mujoco_payload import _stock_xml, payload_model
+
+    path = payload_model(_stock_xml(HopperPayload.STOCK_XML), 0.75)
+    assert path.exists() and path.parent.parent == Path(tempfile.gettempdir())
+    assert not path.parent.name.isidentifier()
 
 
 @pytest.mark.parametrize(
