@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
@@ -63,10 +64,19 @@ def make_agent(
     }
     algorithm = cls or chosen.algorithm(config.algorithm)
     if config.algorithm == "sac":
-        return algorithm("MlpPolicy", env, ent_coef=config.ent_coef, **common)
+        return _quiet(algorithm("MlpPolicy", env, ent_coef=config.ent_coef, **common))
     n_actions = int(np.prod(env.action_space.shape))
     noise = NormalActionNoise(np.zeros(n_actions), config.action_noise_std * np.ones(n_actions))
-    return algorithm("MlpPolicy", env, action_noise=noise, **common)
+    return _quiet(algorithm("MlpPolicy", env, action_noise=noise, **common))
+
+
+def _quiet(model: OffPolicyAlgorithm) -> OffPolicyAlgorithm:
+    """``model`` with a logger of no outputs. An agent here logs nothing through SB3 (verbose
+    0), yet SB3's default logger makes a folder in the temporary directory at every ``learn``
+    (``SB3-<time>``: one per epoch of every run); this one makes none. Checkpoints do not hold
+    a logger, so a loaded agent gets it again."""
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def save_checkpoint(
@@ -108,7 +118,7 @@ def load_agent(
         cls: a subclass of the configured algorithm to load with (None: SAC / TD3 of the backend).
     """
     loader = cls or backend(config.backend).algorithm(config.algorithm)
-    model = loader.load(directory / f"{name}.zip", env=env, device="cpu")
+    model = _quiet(loader.load(directory / f"{name}.zip", env=env, device="cpu"))
     if with_buffer:
         model.load_replay_buffer(directory / f"{name}{BUFFER_SUFFIX}")
     return model
@@ -123,7 +133,7 @@ def load_policy_file(path: Path) -> OffPolicyAlgorithm:
     """
     backend_id, algorithm = zip_identity(path)
     try:
-        return backend(backend_id).algorithm(algorithm).load(path, device="cpu")
+        return _quiet(backend(backend_id).algorithm(algorithm).load(path, device="cpu"))
     except Exception as error:  # a garbled file fails anywhere in SB3's loader: one line
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ValueError(

@@ -126,3 +126,28 @@ def test_a_policy_zip_with_garbled_fields_is_refused_in_one_line(tmp_path: Path)
             target.writestr(item, content)
     with pytest.raises(ValueError, match=r"garbled.zip is not a loadable sb3 sac policy: "):
         load_policy_file(bad)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_training_leaves_no_folders_in_the_temporary_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, backend: str
+) -> None:
+    """SB3's default logger made an ``SB3-<time>`` folder in the temporary directory at every
+    ``learn`` (one per epoch of every run): a made agent and a loaded one learn without."""
+    import tempfile
+
+    from gc_lib.rl.agents import load_agent
+    from gc_lib.rl.training import learn_steps
+
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temporary))
+    config = build_config("lunar-lander", "smoke", overrides={"agent.backend": backend})
+    env = DummyVecEnv([lambda: make_env("lunar-lander")])
+    model = make_agent(config.agent, env, seed=0)
+    learn_steps(model, 20, seed=0, progress=None)
+    save_checkpoint(model, tmp_path / "checkpoint", with_buffer=False)
+    loaded = load_agent(config.agent, tmp_path / "checkpoint", env)
+    learn_steps(loaded, 20, seed=1, progress=None)
+    assert loaded.num_timesteps == 40
+    assert not list(temporary.glob("SB3-*"))  # (torch may keep a cache folder there)
