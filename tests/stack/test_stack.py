@@ -753,11 +753,6 @@ def _interpolate(value: str) -> str:
     return value.replace("\0", "$")
 
 
-def _env_file(path: Path) -> dict[str, str]:
-    pairs = (line.partition("=") for line in path.read_text().splitlines())
-    return {key: value for key, _, value in pairs if key and not key.startswith("#")}
-
-
 def test_compose_gives_each_service_its_own_secrets_as_files_never_in_its_environment(
     tmp_path: Path,
 ) -> None:
@@ -778,7 +773,7 @@ def test_compose_gives_each_service_its_own_secrets_as_files_never_in_its_enviro
         path = compose_dir / f"{name}.env"
         assert path.stat().st_mode & 0o777 == 0o600
         assert not [v for v in secret_values if v in path.read_text()], name  # no secret
-        environment = {**_env_file(path)}
+        environment = {**read_env(path)}
         for key, value in service.get("environment", {}).items():
             environment[key] = _interpolate(str(value))
         for part in [*service.get("command", []), *service.get("entrypoint", [])]:
@@ -837,7 +832,7 @@ def test_postgres_entry_exports_the_role_passwords_initdb_reads_from_their_files
     shell, flag, script = compose["services"]["postgres"]["entrypoint"]
     assert script.endswith(" && exec docker-entrypoint.sh postgres")
     script = script.replace("$$", "$").replace("docker-entrypoint.sh postgres", "env")
-    environment = _env_file(compose_dir / "postgres.env")
+    environment = read_env(compose_dir / "postgres.env")
     secrets = str(compose_dir / "secrets")
     environment = {k: v.replace("/run/secrets", secrets) for k, v in environment.items()}
     ran = subprocess.run(
