@@ -169,7 +169,11 @@ def _postgres_entrypoint(names: list[str]) -> list[str]:
     exports = []
     for db in DATABASES.values():
         file_key = f"{db.password_key}{SUFFIX}"
-        assert secret_name("postgres", db.password_key) in names
+        if secret_name("postgres", db.password_key) not in names:
+            raise RuntimeError(
+                f"{db.password_key} is no secret of postgres' (credentials.is_secret): its "
+                "file would not be mounted"
+            )
         exports.append(f'export {db.password_key}="$$(cat "$${file_key}")" && unset {file_key}')
     return ["sh", "-c", " && ".join([*exports, "exec docker-entrypoint.sh postgres"])]
 
