@@ -225,12 +225,14 @@ def stress(
             episodes=run.episodes,
             iterations=run.iterations,
             failures=len(run.failures),
+            lineages=run.lineages,
+            mean_distance=run.mean_distance,
             failures_file=str(path.relative_to(out_dir)),
         )
         searches.append(search)
         err.print(
-            f"seed {run.seed} {run.searcher}: {search.failures} failures in "
-            f"{run.env_steps:,} steps ({search.per_1000_steps:.2f} per 1000)",
+            f"seed {run.seed} {run.searcher}: {search.failures} failures ({search.lineages} "
+            f"lineages) in {run.env_steps:,} steps ({search.per_1000_steps:.2f} per 1000)",
             highlight=False,
         )
 

@@ -23,11 +23,25 @@ class StressSearch(_Record):
     episodes: int = Field(ge=0)
     iterations: int = Field(ge=0)
     failures: int = Field(ge=0, description="Distinct realised scenarios the policy failed.")
+    lineages: int = Field(
+        ge=0,
+        description="The failures' distinct seeds: one per founding failure, as bred "
+        "scenarios keep a failing parent's seed (random search: one per failure).",
+    )
+    mean_distance: float | None = Field(
+        ge=0,
+        description="Mean genetic distance between two of the failures (edit distance of "
+        "realised scenarios); None for fewer than two.",
+    )
     failures_file: str = Field(description="The failing scenarios (a curriculum file), relative.")
 
     @property
     def per_1000_steps(self) -> float:
         return 1000 * self.failures / self.env_steps if self.env_steps else 0.0
+
+    @property
+    def lineages_per_1000_steps(self) -> float:
+        return 1000 * self.lineages / self.env_steps if self.env_steps else 0.0
 
 
 class StressReport(_Record):

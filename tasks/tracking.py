@@ -305,9 +305,10 @@ def log_comparison(
 
 def log_stress(report: StressReport, table: str, directory: Path) -> str:
     """A finished stress test as one MLflow run in the benchmark's experiment (tag
-    ``kind=stress``): its settings as parameters, each search's failures per 1000 steps as a
-    metric per seed (step = seed), the table, the record and every failing-scenario file as
-    artifacts (replayable with ``gcurriculum replay``). Returns the run's id."""
+    ``kind=stress``): its settings as parameters, each search's failures per 1000 steps,
+    failures and lineages as metrics per seed (step = seed), the table, the record and every
+    failing-scenario file as artifacts (replayable with ``gcurriculum replay``). Returns the
+    run's id."""
     mlflow_client = client()
     run = mlflow_client.create_run(
         _experiment_id(mlflow_client, report.benchmark),
@@ -334,8 +335,9 @@ def log_stress(report: StressReport, table: str, directory: Path) -> str:
             for s in report.searches
         ]
         + [
-            Metric(f"stress/{s.searcher}_failures", s.failures, stamp, s.seed)
+            Metric(f"stress/{s.searcher}_{name}", value, stamp, s.seed)
             for s in report.searches
+            for name, value in (("failures", s.failures), ("lineages", s.lineages))
         ],
     )
     mlflow_client.log_artifacts(run_id, str(directory), artifact_path="stress")

@@ -7,7 +7,11 @@ with the policy, and the next is bred from its failures. Random search plays fre
 populations of the same size under the same budget (the RandomFailure ablation's search). For
 one seed both draw the same first population, so the two are paired. A failure counts once
 per distinct realised scenario (breeding can find one scenario twice). What a searcher is
-worth here is its failures found per 1000 environment steps.
+worth here is its failures found per 1000 environment steps, and how many separate ones: a bred
+scenario keeps the seed of a failing parent (`gc_lib.ga.operators.crossover`), so the GA's
+failures come in lineages, one per founding failure (a random draw that failed), whose members
+share ancestry and many genes; `StressRun.lineages` counts them, `StressRun.mean_distance`
+says how far apart the failures are. Every random draw founds its own lineage.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gc_lib.ga.search import search_failures
+from gc_lib.genome.distance import distance_matrix
 from gc_lib.rl.policies import Policy
 from gc_lib.rl.rollout import EpisodeResult, RolloutPool
 from gc_lib.rl.scenarios import ScenarioSampler
@@ -42,6 +47,22 @@ class StressRun:
     @property
     def per_1000_steps(self) -> float:
         return 1000 * len(self.failures) / self.env_steps if self.env_steps else 0.0
+
+    @property
+    def lineages(self) -> int:
+        """The failures' distinct seeds: one lineage per founding failure (bred scenarios keep
+        a failing parent's seed; random draws have seeds of their own)."""
+        return len({r.genome.seed for r in self.failures})
+
+    @property
+    def mean_distance(self) -> float | None:
+        """The mean genetic distance between two of the failures (edit distance of realised
+        scenarios, `gc_lib.genome.distance`); None for fewer than two."""
+        count = len(self.failures)
+        if count < 2:
+            return None
+        matrix = distance_matrix([r.realised for r in self.failures])
+        return float(matrix[np.triu_indices(count, 1)].mean())
 
 
 def distinct(failures: list[EpisodeResult]) -> list[EpisodeResult]:

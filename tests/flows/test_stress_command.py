@@ -11,6 +11,7 @@ from pathlib import Path
 from mlflow import MlflowClient
 
 from gc_lib.rl.training import initial_checkpoint
+from schemas import Curriculum
 from schemas.presets import build_config
 from schemas.stress import StressReport
 from tests.cli import invoke_cli, run_cli
@@ -34,6 +35,14 @@ def test_a_stress_test_keeps_replayable_failures_and_logs_its_figures(mlflow_sto
         ("random", 1),
     ]
     assert all(s.env_steps >= 600 and s.failures > 0 for s in report.searches)
+    for search in report.searches:  # lineages: the failures' distinct seeds, as kept
+        kept = Curriculum.model_validate_json(
+            (mlflow_store / "st" / search.failures_file).read_text()
+        )
+        assert len(kept.genomes) == search.failures
+        assert search.lineages == len({g.seed for g in kept.genomes}) <= search.failures
+        if search.searcher == "random":
+            assert search.lineages == search.failures
     assert (mlflow_store / "st" / "stress.md").read_text() in shown.stdout
     first = report.searches[0]
     replayed = invoke_cli(
@@ -50,6 +59,12 @@ def test_a_stress_test_keeps_replayable_failures_and_logs_its_figures(mlflow_sto
     )
     assert sorted((m.step, m.value) for m in history) == [
         (s.seed, s.failures) for s in report.searches if s.searcher == "random"
+    ]
+    lineages = MlflowClient(f"sqlite:///{mlflow_store / 'mlflow.db'}").get_metric_history(
+        run_id, "stress/ga_lineages"
+    )
+    assert sorted((m.step, m.value) for m in lineages) == [
+        (s.seed, s.lineages) for s in report.searches if s.searcher == "ga"
     ]
 
 

@@ -1,6 +1,6 @@
 """The stress test's searches: the step budget stops them, GA and random search share their
 first population on a seed, a failure counts once per realised scenario, and the GA finds the
-heuristic lander's failures at least as often as random draws."""
+heuristic lander's failures more often than random draws, in fewer lineages."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gc_lib.ga.search import search_failures
-from gc_lib.ga.stress import distinct, stress_search, stress_test
+from gc_lib.ga.stress import StressRun, distinct, stress_search, stress_test
 from gc_lib.rl.rollout import RolloutPool
 from gc_lib.rl.scenarios import ScenarioSampler
 from schemas.config import GAConfig
@@ -67,3 +67,24 @@ def test_breeding_from_failures_finds_more_of_them_than_random_draws(lander_heur
     assert min(ga.env_steps, rnd.env_steps) >= 30_000
     assert (len(ga.failures), len(rnd.failures)) == (16, 5)
     assert ga.per_1000_steps > 2 * rnd.per_1000_steps
+    # ... in lineages: the GA's 16 descend from 2 founding failures, bred from one another
+    # (closer than random failures, each a lineage of its own, whose 17 draws all differ)
+    assert (ga.lineages, rnd.lineages) == (2, 5)
+    assert (round(ga.mean_distance, 1), rnd.mean_distance) == (10.6, 17.0)
+
+
+def test_lineages_are_the_failures_distinct_seeds_and_one_failure_has_no_distance(
+    engines_off,
+) -> None:
+    sampler = ScenarioSampler("lunar-lander")
+    founder = sampler.random(np.random.default_rng(3))
+    child = founder.with_genes([0.5, *founder.genes[1:]])
+    other = sampler.random(np.random.default_rng(4))
+    results = RolloutPool("lunar-lander", 3).run([founder, child, other], engines_off)
+    assert all(r.failed for r in results)
+    run = StressRun("ga", 0, env_steps=1, episodes=3, iterations=1, failures=results)
+    assert run.lineages == 2
+    # the child differs from its founder in one draw, both from the other in all 17
+    assert run.mean_distance == (1 + 17 + 17) / 3
+    one = StressRun("ga", 0, env_steps=1, episodes=1, iterations=1, failures=results[:1])
+    assert (one.lineages, one.mean_distance) == (1, None)

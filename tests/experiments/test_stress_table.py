@@ -1,0 +1,77 @@
+"""The pooled stress table: a row per policy over its seeds, then every (policy, seed) pair
+pooled; figures exact for hand-made records, a mixed budget refused naming the policy."""
+
+from __future__ import annotations
+
+import pytest
+
+from experiments.stress_table import pooled_markdown
+from schemas.stress import StressReport, StressSearch
+
+
+def _report(ga: list[int], random: list[int], budget: int = 100_000) -> StressReport:
+    """Seed k's GA found ga[k] failures in one lineage (at a mean distance of 5) and random
+    search random[k] (each its own lineage), each in 100 000 steps."""
+    searches = []
+    for seed, (g, r) in enumerate(zip(ga, random, strict=True)):
+        for searcher, failures, lineages in (("ga", g, min(g, 1)), ("random", r, r)):
+            searches.append(
+                StressSearch(
+                    searcher=searcher,
+                    seed=seed,
+                    env_steps=100_000,
+                    episodes=300,
+                    iterations=3,
+                    failures=failures,
+                    lineages=lineages,
+                    mean_distance=5.0 if searcher == "ga" else 17.0,
+                    failures_file=f"failures/{searcher}-seed{seed}.json",
+                )
+            )
+    return StressReport(
+        benchmark="lunar-lander",
+        source="runs/x",
+        env_step_budget=budget,
+        population_size=100,
+        seeds=list(range(len(ga))),
+        searches=searches,
+        host="test",
+    )
+
+
+def test_rows_per_policy_and_pooled_over_every_policy_seed() -> None:
+    table = pooled_markdown(
+        [("policy a", _report([10, 20], [0, 10])), ("policy b", _report([30, 30], [10, 20]))]
+    )
+    rows = [line for line in table.splitlines() if line.startswith("| ")]
+    # failures, a: GA 0.10, 0.20 / 1000 steps, random 0.00, 0.10: differences 0.10 twice (no
+    # spread); b: GA 0.30, 0.30, random 0.10, 0.20: differences 0.20, 0.10 (mean 0.15,
+    # t-interval 0.15 ± 12.706 * 0.0707 / sqrt 2 = ± 0.635); pooled: 0.10, 0.10, 0.20, 0.10.
+    # lineages: the GA 0.01 on every seed, random's its failures' rates.
+    assert rows == [
+        "| policy | counted | seeds | GA found | random found | GA per 1000 steps [95 % CI] "
+        "| random per 1000 steps [95 % CI] | GA − random [95 % CI] | Wilcoxon p "
+        "| GA more / fewer | ratio |",
+        "| policy a | failures | 2 | 30 | 10 | 0.15 [-0.49, 0.79] | 0.05 [-0.59, 0.69] "
+        "| +0.10 [+0.10, +0.10] | 0.5 | 2 / 0 | 3.00 |",
+        "| policy a | lineages | 2 | 2 | 10 | 0.01 [0.01, 0.01] | 0.05 [-0.59, 0.69] "
+        "| -0.04 [-0.68, +0.60] | 1 | 1 / 1 | 0.20 |",
+        "| policy b | failures | 2 | 60 | 30 | 0.30 [0.30, 0.30] | 0.15 [-0.49, 0.79] "
+        "| +0.15 [-0.49, +0.79] | 0.5 | 2 / 0 | 2.00 |",
+        "| policy b | lineages | 2 | 2 | 30 | 0.01 [0.01, 0.01] | 0.15 [-0.49, 0.79] "
+        "| -0.14 [-0.78, +0.50] | 0.5 | 0 / 2 | 0.07 |",
+        "| all 2 policies | failures | 4 | 90 | 40 | 0.23 [0.07, 0.38] | 0.10 [-0.03, 0.23] "
+        "| +0.12 [+0.05, +0.20] | 0.125 | 4 / 0 | 2.25 |",
+        "| all 2 policies | lineages | 4 | 4 | 40 | 0.01 [0.01, 0.01] | 0.10 [-0.03, 0.23] "
+        "| -0.09 [-0.22, +0.04] | 0.25 | 1 / 3 | 0.10 |",
+    ]
+    assert table.startswith("Stress tests on lunar-lander: 100,000 environment steps")
+
+
+def test_tests_at_other_budgets_are_refused_naming_the_policy() -> None:
+    with pytest.raises(ValueError, match=r"^policy b: lunar-lander, 50000 steps, .* 100000 steps"):
+        pooled_markdown(
+            [("policy a", _report([1], [0])), ("policy b", _report([1], [0], budget=50_000))]
+        )
+    with pytest.raises(ValueError, match="no stress test"):
+        pooled_markdown([])
