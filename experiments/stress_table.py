@@ -17,8 +17,8 @@ from schemas.stress import StressReport
 
 def _interval(value: SeedInterval) -> str:
     if value.ci_low is None or value.ci_high is None:
-        return f"{value.mean:.2f}"
-    return f"{value.mean:.2f} [{value.ci_low:.2f}, {value.ci_high:.2f}]"
+        return f"{value.mean:.3f}"
+    return f"{value.mean:.3f} [{value.ci_low:.3f}, {value.ci_high:.3f}]"
 
 
 def stress_markdown(report: StressReport) -> str:
@@ -41,8 +41,8 @@ def stress_markdown(report: StressReport) -> str:
         distance = "—" if ga.mean_distance is None else f"{ga.mean_distance:.1f}"
         lines.append(
             f"| {seed} | {ga.failures} | {ga.lineages} | {distance} | {ga.env_steps:,} "
-            f"| {ga.per_1000_steps:.2f} | {rnd.failures} | {rnd.env_steps:,} "
-            f"| {rnd.per_1000_steps:.2f} |"
+            f"| {ga.per_1000_steps:.3f} | {rnd.failures} | {rnd.env_steps:,} "
+            f"| {rnd.per_1000_steps:.3f} |"
         )
     lines += ["", *_SUMMARY_HEADER]
     for counted in ("failures", "lineages"):
@@ -82,9 +82,9 @@ def _summary_cells(ga_rates: Sequence[float], random_rates: Sequence[float]) -> 
     population), its Wilcoxon p and signs, and the ratio of the means."""
     difference = paired_difference([g - r for g, r in zip(ga_rates, random_rates, strict=True)])
     if difference.ci_low is None or difference.ci_high is None:
-        shown = f"{difference.mean:+.2f}"
+        shown = f"{difference.mean:+.3f}"
     else:
-        shown = f"{difference.mean:+.2f} [{difference.ci_low:+.2f}, {difference.ci_high:+.2f}]"
+        shown = f"{difference.mean:+.3f} [{difference.ci_low:+.3f}, {difference.ci_high:+.3f}]"
     mean_random = sum(random_rates) / len(random_rates)
     ratio = f"{sum(ga_rates) / len(ga_rates) / mean_random:.2f}" if mean_random else "—"
     return (

@@ -231,8 +231,8 @@ def stress(
         )
         searches.append(search)
         err.print(
-            f"seed {run.seed} {run.searcher}: {search.failures} failures ({search.lineages} "
-            f"lineages) in {run.env_steps:,} steps ({search.per_1000_steps:.2f} per 1000)",
+            f"seed {run.seed} {run.searcher}: {search.failures} failures in {search.lineages} "
+            f"lineage(s), {run.env_steps:,} steps ({search.per_1000_steps:.2f} per 1000)",
             highlight=False,
         )
 

@@ -10,6 +10,7 @@ each of those rebuilds must give back exactly the committed text:
   ``--unfinished``) and must name the same gaps;
 - a ``failures.md`` / ``retest.md`` beside a ``runs/`` folder: what ``gcurriculum failures`` /
   ``retest`` print on those records (a record cannot replay: retest reads the retests it keeps);
+- a ``stress.md`` beside a ``stress/`` folder of stress tests: their pooled table;
 - a script committed beside the table it prints (``<name>.py`` and ``<name>.md``).
 """
 
@@ -32,7 +33,7 @@ def _same(rebuilt) -> None:
 
 def test_there_is_something_of_each_kind_to_rebuild() -> None:
     assert rebuild.experiments() and rebuild.record_tables("failures") and rebuild.scripts()
-    assert rebuild.record_tables("retest")
+    assert rebuild.record_tables("retest") and rebuild.stress_folders()
 
 
 @pytest.mark.parametrize("folder", rebuild.experiments(), ids=str)
@@ -50,6 +51,11 @@ def test_the_failure_table_is_rebuilt_from_its_records(folder: Path) -> None:
 @pytest.mark.parametrize("folder", rebuild.record_tables("retest"), ids=str)
 def test_the_retest_table_is_rebuilt_from_its_records(folder: Path) -> None:
     _same(rebuild.rebuild_records_table(folder, "retest"))
+
+
+@pytest.mark.parametrize("folder", rebuild.stress_folders(), ids=str)
+def test_the_pooled_stress_table_is_rebuilt_from_its_records(folder: Path) -> None:
+    _same(rebuild.rebuild_stress_table(folder))
 
 
 @pytest.mark.parametrize("script", rebuild.scripts(), ids=str)

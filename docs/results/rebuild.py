@@ -14,6 +14,8 @@ What it rebuilds, by what each folder holds:
 - ``failures.md`` / ``retest.md`` beside ``runs/``: what ``gcurriculum failures runs/*`` /
   ``gcurriculum retest runs/*`` print (with ``--from-epoch N`` where the table begins "Epochs N
   on.");
+- ``stress.md`` beside a ``stress/`` folder of stress tests (``gcurriculum stress --out
+  stress/<run>``): `experiments.stress_table.folder_markdown`'s pooled table of them;
 - ``<name>.py`` beside ``<name>.md`` in an experiment folder: what the script prints;
 - the paper-shaped table at the top of docs/results.md, between ``<!-- table: TOML -->`` and
   ``<!-- /table -->``: what ``gcurriculum table --spec TOML --links results`` prints.
@@ -132,6 +134,22 @@ def rebuild_records_table(folder: Path, command: str) -> Rebuilt:
     return Rebuilt(folder / f"{command}.md", _cli([command, *runs, *options]).encode())
 
 
+def stress_folders() -> list[Path]:
+    """Folders holding a ``stress.md`` beside a ``stress/`` folder."""
+    return sorted(
+        p.parent.relative_to(ROOT)
+        for p in RESULTS.rglob("stress.md")
+        if (p.parent / "stress").is_dir()
+    )
+
+
+def rebuild_stress_table(folder: Path) -> Rebuilt:
+    """``folder``'s ``stress.md``: the pooled table of ``folder/stress/*/stress.json``."""
+    from experiments.stress_table import folder_markdown
+
+    return Rebuilt(folder / "stress.md", folder_markdown(ROOT / folder / "stress", ROOT).encode())
+
+
 def rebuild_script(script: Path) -> Rebuilt:
     """What ``python <script>`` prints, as its ``<name>.md``."""
     printed = subprocess.run(
@@ -164,6 +182,8 @@ def everything() -> Iterator[Rebuilt]:
     for command in ("failures", "retest"):
         for folder in record_tables(command):
             yield rebuild_records_table(folder, command)
+    for folder in stress_folders():
+        yield rebuild_stress_table(folder)
     for script in scripts():
         yield rebuild_script(script)
     page = rebuild_results_page()
