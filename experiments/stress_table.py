@@ -96,8 +96,8 @@ def _summary_cells(ga_rates: Sequence[float], random_rates: Sequence[float]) -> 
 
 def pooled_markdown(labelled: Sequence[tuple[str, StressReport]]) -> str:
     """Stress tests of several policies at one budget: a row per policy over its seeds, then
-    every policy's seeds pooled, each (policy, seed) one GA − random pair. ValueError when
-    the tests differ in benchmark, budget or population, or there are none.
+    (of two or more) every policy's seeds pooled, each (policy, seed) one GA − random pair.
+    ValueError when the tests differ in benchmark, budget or population, or there are none.
 
     Args:
         labelled: each test with the label its row shows.
@@ -115,9 +115,9 @@ def pooled_markdown(labelled: Sequence[tuple[str, StressReport]]) -> str:
             )
     lines = [
         f"Stress tests on {first.benchmark}: {first.env_step_budget:,} environment steps per "
-        f"searcher and seed, populations of {first.population_size}; per policy its seeds, "
-        "then all of them, each policy's seed one GA − random pair (both searchers draw the "
-        f"same first population); *found*: summed over seeds. {COUNTED}",
+        f"searcher and seed, populations of {first.population_size}; per policy its seeds "
+        "(then, of several, all of them), each policy's seed one GA − random pair (both "
+        f"searchers draw the same first population); *found*: summed over seeds. {COUNTED}",
         "",
         "| policy | counted | seeds | GA found | random found | GA per 1000 steps [95 % CI] "
         "| random per 1000 steps [95 % CI] | GA − random [95 % CI] | Wilcoxon p "
@@ -125,7 +125,8 @@ def pooled_markdown(labelled: Sequence[tuple[str, StressReport]]) -> str:
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     rows = [*((label, [report]) for label, report in labelled)]
-    rows.append((f"all {len(labelled)} policies", [report for _, report in labelled]))
+    if len(labelled) > 1:
+        rows.append((f"all {len(labelled)} policies", [report for _, report in labelled]))
     for label, reports in rows:
         for counted in ("failures", "lineages"):
             ga_rates: list[float] = []

@@ -66,6 +66,8 @@ def test_rows_per_policy_and_pooled_over_every_policy_seed() -> None:
         "| 0.100 [-0.030, 0.230] | -0.090 [-0.220, +0.040] | 0.25 | 1 / 3 | 0.10 |",
     ]
     assert table.startswith("Stress tests on lunar-lander: 100,000 environment steps")
+    alone = pooled_markdown([("policy a", _report([10, 20], [0, 10]))])
+    assert [line for line in alone.splitlines() if line.startswith("| ")] == rows[:3]
 
 
 def test_tests_at_other_budgets_are_refused_naming_the_policy() -> None:
