@@ -70,6 +70,10 @@ BRED_SHARE = _m(
 CURRICULUM_DISTANCE = _m(
     "search/curriculum_distance", "Mean distance between consecutive curriculum scenarios."
 )
+CURRICULUM_LINEAGES = _m(
+    "search/curriculum_lineages",
+    "Founding failures the curriculum descends from (its genomes' distinct seeds).",
+)
 ITERATIONS = _m("search/iterations", "GA iterations (populations evaluated).")
 SEARCH_EPISODES = _m("search/episodes", "Episodes the search played.")
 SEARCH_ENV_STEPS = _m("search/env_steps", "Environment steps the search took.")

@@ -60,6 +60,14 @@ class SearchStats(_Record):
         description="Mean Levenshtein distance between consecutive realised curriculum "
         "scenarios, in generation order.",
     )
+    curriculum_lineages: int | None = Field(
+        None,
+        ge=0,
+        description="The curriculum genomes' distinct seeds: a bred scenario keeps a failing "
+        "parent's seed, so this counts the founding failures (random draws that failed) the "
+        "curriculum descends from; a curriculum of random draws has one per scenario. None in "
+        "records made before it was counted.",
+    )
     bred_share: float = Field(
         0.0,
         ge=0,
@@ -202,6 +210,11 @@ class EpochRecord(_Record):
             M.CURRICULUM_SIZE: float(ga.curriculum_size),
             M.BRED_SHARE: ga.bred_share,
             M.CURRICULUM_DISTANCE: ga.curriculum_genetic_distance,
+            **(
+                {M.CURRICULUM_LINEAGES: float(ga.curriculum_lineages)}
+                if ga.curriculum_lineages is not None
+                else {}
+            ),
             M.ITERATIONS: float(ga.iterations),
             M.SEARCH_EPISODES: float(ga.episodes),
             M.SEARCH_ENV_STEPS: float(ga.env_steps),

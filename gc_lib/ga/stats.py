@@ -1,5 +1,5 @@
 """The figures of a search and its curriculum (`schemas.results.SearchStats`): lengths,
-fallback draws, genetic distance, the bred share. Every method builds its stats here."""
+fallback draws, genetic distance, lineages, the bred share. Every method builds its stats here."""
 
 from __future__ import annotations
 
@@ -90,6 +90,7 @@ def search_stats(
         seconds=seconds,
         extra=extra or {},
         bred_share=bred_share,
+        curriculum_lineages=len({g.seed for g in curriculum}),
         **figures,
     )
 

@@ -109,3 +109,15 @@ def test_the_bred_share_is_the_curriculum_found_in_bred_populations(curricula, m
 def test_random_populations_are_never_bred(curricula) -> None:
     assert curricula["random-failure"][0].stats.bred_share == 0.0
     assert curricula["single-run"][0].stats.bred_share == 0.0  # the first failure, iteration 1
+
+
+def test_lineages_count_the_founding_failures(curricula) -> None:
+    """A bred scenario keeps a failing parent's seed: the GA methods' curricula descend from
+    the first population's 6 failures; random failures are each a lineage of their own."""
+    for method in ("gc", "gc-no-mutation", "gc-no-crossover"):
+        result, _ = curricula[method]
+        assert _first_population_failures(result) == 6 < len(result.genomes), method
+        assert result.stats.curriculum_lineages == 6, method
+    result, _ = curricula["random-failure"]
+    assert result.stats.curriculum_lineages == len(result.genomes) == 15
+    assert curricula["single-run"][0].stats.curriculum_lineages == 1
