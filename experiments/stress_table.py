@@ -162,9 +162,10 @@ def record_label(source: Path) -> str:
 
 def folder_markdown(folder: Path, root: Path) -> str:
     """`pooled_markdown` of every ``folder/*/stress.json``, in name order, each labelled by
-    `record_label` of its source (a path relative to ``root``)."""
+    `record_label` of its source (a path relative to ``root``), or by its model URI."""
     labelled = []
     for path in sorted(folder.glob("*/stress.json")):
         report = StressReport.model_validate_json(path.read_text())
-        labelled.append((record_label(root / report.source), report))
+        uri = ":/" in report.source
+        labelled.append((report.source if uri else record_label(root / report.source), report))
     return pooled_markdown(labelled)

@@ -3,9 +3,11 @@ pooled; figures exact for hand-made records, a mixed budget refused naming the p
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from experiments.stress_table import pooled_markdown
+from experiments.stress_table import folder_markdown, pooled_markdown
 from schemas.stress import StressReport, StressSearch
 
 
@@ -77,3 +79,19 @@ def test_tests_at_other_budgets_are_refused_naming_the_policy() -> None:
         )
     with pytest.raises(ValueError, match="no stress test"):
         pooled_markdown([])
+
+
+def test_a_folder_of_tests_is_labelled_by_model_uri_or_path(tmp_path: Path) -> None:
+    for name, source in (("a", "models:/gcurriculum-lunar-lander-gc/3"), ("b", "elsewhere/run")):
+        (tmp_path / name).mkdir()
+        report = _report([1], [0]).model_copy(update={"source": source})
+        (tmp_path / name / "stress.json").write_text(report.model_dump_json())
+    labels = [line.split(" | ")[0] for line in folder_markdown(tmp_path, tmp_path).splitlines()]
+    assert [label for label in labels if label.startswith("| ")][1:] == [
+        "| models:/gcurriculum-lunar-lander-gc/3",
+        "| models:/gcurriculum-lunar-lander-gc/3",
+        "| run",
+        "| run",
+        "| all 2 policies",
+        "| all 2 policies",
+    ]
