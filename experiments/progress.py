@@ -5,10 +5,14 @@ committed of those it plans, the minutes an epoch took (the mean of its epochs' 
 training and evaluation seconds), its last epoch's test failure rate and the minutes it has
 left; for the grid, the run-epochs and run-hours left and the wall time on a number of workers.
 A run without an epoch yet borrows the mean epoch of its row's runs that have one (else of all
-runs that have one). The wall time is a list schedule: the unfinished runs with epochs first,
-one per worker (they are the ones a resumed comparison continues), then the rest in the spec's
-order, each to the first free worker. It counts what the records time, so not the final tests,
-saving checkpoints or the flow's own overhead, and it assumes the CPU the epochs were timed on.
+runs that have one). The minutes left follow the row's other runs epoch by epoch where they
+have the epochs to come (an epoch's cost grows as the policy fails less and the search needs
+more episodes, so a mean of the first epochs says little of the last), scaled by how fast this
+run went on the epochs both have; past the epochs they have, the run's own (or borrowed) mean.
+The wall time is a list schedule: the unfinished runs with epochs first, one per worker (they
+are the ones a resumed comparison continues), then the rest in the spec's order, each to the
+first free worker. It counts what the records time, so not the final tests, saving
+checkpoints or the flow's own overhead, and it assumes the CPU the epochs were timed on.
 """
 
 from __future__ import annotations
@@ -37,6 +41,9 @@ class RunProgress:
     """``minutes_per_epoch`` is other runs' (this one has no epoch yet)."""
     last_failure_rate: float | None
     """The last committed epoch's test failure rate (None: no epoch)."""
+    estimate: float | None = None
+    """Minutes left by the row's other runs' epochs (`minutes_left_by_epoch`); None: the
+    epochs left at ``minutes_per_epoch``."""
 
     @property
     def epochs_left(self) -> int:
@@ -46,6 +53,8 @@ class RunProgress:
     def minutes_left(self) -> float | None:
         if self.epochs_left == 0:
             return 0.0
+        if self.estimate is not None:
+            return self.estimate
         if self.minutes_per_epoch is None:
             return None
         return self.epochs_left * self.minutes_per_epoch
@@ -54,6 +63,34 @@ class RunProgress:
 def epoch_minutes(epoch: EpochRecord) -> float:
     """The epoch's recorded GA, training and evaluation time, in minutes."""
     return (epoch.ga.seconds + epoch.train.seconds + epoch.eval_seconds) / 60
+
+
+def minutes_left_by_epoch(
+    own: list[float], others: dict[int, list[float]], planned: int, pace: float | None
+) -> float | None:
+    """Minutes for epochs ``len(own) + 1 .. planned`` of a run: each epoch the other runs of its
+    row have, at their mean for that epoch times this run's speed relative to theirs (its own
+    minutes over theirs on the epochs both have; 1 when none), the rest at ``pace``. None when
+    an epoch is left that neither covers.
+
+    Args:
+        own: the run's committed epochs' minutes, epoch 1 first.
+        others: per epoch number, the minutes the row's other runs took for it.
+        pace: the run's own or borrowed minutes per epoch (None: none).
+    """
+    shared = [
+        (minutes, fmean(others[epoch])) for epoch, minutes in enumerate(own, 1) if others.get(epoch)
+    ]
+    scale = sum(m for m, _ in shared) / sum(o for _, o in shared) if shared else 1.0
+    total = 0.0
+    for epoch in range(len(own) + 1, planned + 1):
+        if others.get(epoch):
+            total += scale * fmean(others[epoch])
+        elif pace is None:
+            return None
+        else:
+            total += pace
+    return total
 
 
 def grid_progress(pooled: PooledRecords) -> list[RunProgress]:
@@ -76,16 +113,23 @@ def grid_progress(pooled: PooledRecords) -> list[RunProgress]:
             minutes = fmean(by_row[key[0]])
         else:
             minutes = fmean(every) if every else None
+        others: dict[int, list[float]] = {}
+        for (label, seed), mate in recorded.items():
+            if label == key[0] and seed != key[1]:
+                for epoch in mate.epochs:
+                    others.setdefault(epoch.epoch, []).append(epoch_minutes(epoch))
+        done = [epoch_minutes(e) for e in run.epochs] if run is not None else []
         out.append(
             RunProgress(
                 label=key[0],
                 seed=key[1],
                 planned=planned,
-                done=len(run.epochs) if run is not None else 0,
+                done=len(done),
                 finished=key in finished,
                 minutes_per_epoch=minutes,
                 borrowed=run is None,
                 last_failure_rate=run.epochs[-1].evaluation.failure_rate if run else None,
+                estimate=minutes_left_by_epoch(done, others, planned, minutes) if others else None,
             )
         )
     return out

@@ -1,5 +1,6 @@
 """A grid's progress: each run's epochs and pace from its record, a run without one borrowing
-its row's pace, and the wall time left as a list schedule with the unfinished runs first."""
+its row's pace, the minutes left following the row's other runs epoch by epoch, and the wall
+time left as a list schedule with the unfinished runs first."""
 
 from __future__ import annotations
 
@@ -9,7 +10,12 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from experiments.progress import RunProgress, progress_markdown, wall_minutes
+from experiments.progress import (
+    RunProgress,
+    minutes_left_by_epoch,
+    progress_markdown,
+    wall_minutes,
+)
 from gcurriculum import app
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,6 +52,17 @@ def test_the_unfinished_runs_go_first_then_the_rest_to_the_first_free_worker() -
     unknown = progress_markdown([_run("e", 0, 4, None)], 2).splitlines()
     assert unknown[2] == "| e | 0 | 0 / 4 | — | — | — |"
     assert unknown[-1] == "No estimate of the time left: no run of the grid has an epoch yet."
+
+
+def test_the_epochs_left_cost_what_they_cost_the_rows_other_runs_at_this_runs_speed() -> None:
+    # this run took 2 and 4 minutes where the others took 1 and 2: twice as slow, so their
+    # epochs 3 and 4 (mean 4, 6) cost 8 and 12 here; epoch 5, which none has, the own pace
+    others = {1: [1.0], 2: [2.0], 3: [3.0, 5.0], 4: [6.0]}
+    assert minutes_left_by_epoch([2.0, 4.0], others, 5, 10.0) == 8.0 + 12.0 + 10.0
+    assert minutes_left_by_epoch([], others, 2, 10.0) == 3.0  # no epoch yet: theirs as they are
+    assert minutes_left_by_epoch([2.0, 4.0], others, 5, None) is None
+    later = RunProgress("a", 1, 5, 2, False, 3.0, False, 0.1, estimate=30.0)
+    assert later.minutes_left == 30.0 and wall_minutes([later], 1) == 30.0
 
 
 def _pace(manifest: Path) -> tuple[float, float]:
