@@ -24,10 +24,17 @@ def _outcomes(value: Any, path: str = "") -> dict[str, Any]:
     return {path: value}
 
 
+ADDED_LATER = frozenset({"ga.curriculum_lineages"})
+"""Epoch figures records made before them hold as None: compared only where both have one."""
+
+
 def _first_difference(mine: Any, theirs: Any) -> tuple[str, Any, Any] | None:
-    """The first dotted path (in ``mine``'s order) whose value differs, with both values."""
+    """The first dotted path (in ``mine``'s order) whose value differs, with both values (a
+    figure of `ADDED_LATER` that one of them lacks is not compared)."""
     a, b = _outcomes(mine), _outcomes(theirs)
     for key in [*a, *[k for k in b if k not in a]]:
+        if key in ADDED_LATER and None in (a.get(key), b.get(key)):
+            continue
         if a.get(key) != b.get(key):
             return key, a.get(key), b.get(key)
     return None

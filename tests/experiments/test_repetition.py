@@ -45,6 +45,24 @@ def test_timings_and_another_mlflow_run_do_not_count() -> None:
     assert repetition(RECORD, run).repeats
 
 
+def _lineages(record: RunManifest, counts: list[int | None]) -> RunManifest:
+    epochs = [
+        e.model_copy(update={"ga": e.ga.model_copy(update={"curriculum_lineages": n})})
+        for e, n in zip(record.epochs, counts, strict=True)
+    ]
+    return record.model_copy(update={"epochs": epochs})
+
+
+def test_a_figure_an_older_record_lacks_is_compared_only_where_both_have_it() -> None:
+    assert all(e.ga.curriculum_lineages is None for e in RECORD.epochs)  # made before counted
+    counted = _lineages(RECORD, [1] * 40)
+    assert repetition(RECORD, counted).repeats and repetition(counted, RECORD).repeats
+    other = _lineages(RECORD, [1] * 5 + [2] * 35)
+    assert repetition_text("r", repetition(counted, other)) == (
+        "r: departs from the record at epoch 6: ga.curriculum_lineages 2, record 1"
+    )
+
+
 def test_a_restart_still_running_is_compared_on_the_epochs_it_has() -> None:
     run = RECORD.model_copy(update={"epochs": RECORD.epochs[:3], "final_test": None})
     result = repetition(RECORD, run)
