@@ -24,8 +24,9 @@ def _outcomes(value: Any, path: str = "") -> dict[str, Any]:
     return {path: value}
 
 
-ADDED_LATER = frozenset({"ga.curriculum_lineages"})
-"""Epoch figures records made before them hold as None: compared only where both have one."""
+ADDED_LATER = frozenset({"ga.curriculum_lineages", "final_epoch"})
+"""Figures records made before them hold as None (an epoch's curriculum lineages, the epoch a
+final test scored): compared only where both have one."""
 
 
 def _first_difference(mine: Any, theirs: Any) -> tuple[str, Any, Any] | None:
@@ -69,13 +70,7 @@ def repetition(record: RunManifest, run: RunManifest) -> Repetition:
         for mine, theirs in zip(run.epochs[:shared], record.epochs[:shared], strict=True)
     ]
     if final:
-        mine_test, record_test = run.final_test, record.final_test
-        assert mine_test is not None and record_test is not None
-        if None in (mine_test.final_epoch, record_test.final_epoch):  # a record made before
-            # final tests named the epoch they scored: that field is not compared
-            mine_test = mine_test.model_copy(update={"final_epoch": None})
-            record_test = record_test.model_copy(update={"final_epoch": None})
-        stages.append(("final test", mine_test, record_test, shared, True))
+        stages.append(("final test", run.final_test, record.final_test, shared, True))
     for where, mine, theirs, epochs, final_compared in stages:
         found = _first_difference(mine.model_dump(), theirs.model_dump())
         if found is not None:

@@ -16,6 +16,16 @@ from schemas import Genome
 from schemas.results import SearchStats
 
 
+def lineage_count(genomes: Sequence[Genome]) -> int:
+    """How many lineages ``genomes`` come from: their distinct seeds (a bred scenario keeps a
+    failing parent's seed, so each lineage is one founding failure's descendants).
+
+    Args:
+        genomes: the genomes (as bred, not realised).
+    """
+    return len({g.seed for g in genomes})
+
+
 def curriculum_stats(
     genomes: Sequence[Genome], realised: Sequence[Genome], genes_used: Sequence[int] | None = None
 ) -> dict[str, float]:
@@ -90,7 +100,7 @@ def search_stats(
         seconds=seconds,
         extra=extra or {},
         bred_share=bred_share,
-        curriculum_lineages=len({g.seed for g in curriculum}),
+        curriculum_lineages=lineage_count(curriculum),
         **figures,
     )
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gc_lib.ga.search import search_failures
+from gc_lib.ga.stats import lineage_count
 from gc_lib.genome.distance import distance_matrix
 from gc_lib.rl.policies import Policy
 from gc_lib.rl.rollout import EpisodeResult, RolloutPool
@@ -52,7 +53,7 @@ class StressRun:
     def lineages(self) -> int:
         """The failures' distinct seeds: one lineage per founding failure (bred scenarios keep
         a failing parent's seed; random draws have seeds of their own)."""
-        return len({r.genome.seed for r in self.failures})
+        return lineage_count([r.genome for r in self.failures])
 
     @property
     def mean_distance(self) -> float | None:
